@@ -4,7 +4,8 @@ They repeat the scalar kernel's floating-point operations in the same order, so 
 zero: after a short bonded compression with creep, neck growth, pressure melting, fractures and
 contacts of broken bonds, positions, velocities, bond state and the energy ledger must be
 bit-identical. Each kernel the CPU cannot run is skipped (the System reports the kernel it chose).
-The scalar kernel is the code of the previous releases, unchanged.
+Both kernels relax a stress by a series where that is exact to round-off and by the closed form
+elsewhere (bond.hpp, relax_ratio_cubic); the cases below run blocks of bonds that mix the two.
 """
 import numpy as np
 import pytest
@@ -50,6 +51,15 @@ def _run(monkeypatch, kernel, threads=1, steps=600, **options):
     return system.bond_kernel, system.bond_counts(), state
 
 
+def _relax_x(state, case, temperature_c=-5.0, dt=4e-7):
+    """x = 2 M coef dt |s|^2 of each intact bond's normal component at the end of a run."""
+    sigma = np.abs(state["normal_stress"][state["intact"].astype(bool)])
+    sigma = sigma[sigma > 0]
+    E = sd.ice.youngs_modulus(temperature_c)
+    dtp = dt * case.get("time_scale", 1.0)
+    return 2.0 * E * dtp * sd.ice.neck_creep_rate(sigma, temperature_c) / sigma
+
+
 def _assert_identical(a, b):
     for k in a:
         assert a[k].shape == b[k].shape, k
@@ -82,6 +92,9 @@ def test_vector_kernels_are_bit_identical_to_the_scalar_one(monkeypatch, kernel,
         assert ref_counts["broken"] > 10  # the fracture and contact paths ran
     if case == "healing":
         assert ref_counts["healed"] > 0 and ref_counts["formed"] > 0
+    if case == "creep":  # both branches of the creep update, side by side
+        x = _relax_x(ref, CASES[case])
+        assert (x < 1e-4).any() and (x >= 1e-4).any(), (x.min(), x.max())
     assert counts == ref_counts
     _assert_identical(state, ref)
 

@@ -37,29 +37,29 @@ inline double pressure_melting_factor(const BondLawParams& p, double sigma_n) {
 }
 
 // Relax the magnitude of a vector strain component (shear, bending), keeping its direction.
+// Returns the elastic energy density released (J/m^3): 0.5 (s_tr^2 - s^2) / M.
 inline double relax_vector(const BondLawParams& p, double M, double coef, double dtp, Vec3& strain,
                            const Vec3& strain_old, double& vp) {
-  const double g_tr = strain.norm();
-  if (g_tr == 0.0) return 0.0;
-  const double s_tr = M * g_tr;
-  const double s = relax_stress(p.ice, p.integrator, M, coef, dtp, s_tr, M * strain_old.norm());
-  const double g = s / M;
+  const double g2 = strain.squaredNorm();
+  if (g2 == 0.0) return 0.0;
+  const double g_tr = std::sqrt(g2);
+  const double r = relax_ratio(p.ice, p.integrator, M, coef, dtp, M * g_tr, M * strain_old.norm());
+  const double g = g_tr * r;
   vp += g_tr - g;
-  strain *= g / g_tr;
-  return 0.5 * (s_tr * s_tr - s * s) / M;  // elastic energy density released (J/m^3)
+  strain *= r;
+  return 0.5 * M * (g2 - g * g);
 }
 
-// Principal stresses at the neck against the strengths of ice.
-inline BondFailure failure_mode(const BondLawParams& p, const Bond& b, double sn, double tau_s, double tt,
-                                double sbn) {
-  // peripheral (beam theory at the most loaded point) or nominal (mean over the neck)
-  const double tau = p.nominal_fracture ? tau_s : tau_s + std::fabs(tt);
-  const double smax = p.nominal_fracture ? sn : sn + sbn;
-  const double smin = p.nominal_fracture ? sn : sn - sbn;
-  const double s1 = 0.5 * smax + std::sqrt(0.25 * smax * smax + tau * tau);
-  const double s3 = 0.5 * smin - std::sqrt(0.25 * smin * smin + tau * tau);
-  if (s1 >= p.tensile_strength * b.strength_factor) return (smax >= tau) ? BondFailure::Tension : BondFailure::Shear;
-  if (-s3 >= p.compressive_strength * b.strength_factor) return BondFailure::Compression;
+// Principal stresses at the neck against the strengths of ice, without square roots: with
+// s1,3 = smax,min / 2 +- sqrt(smax,min^2 / 4 + tau^2) and strengths c, d >= 0,
+// s1 >= c  <=>  tau^2 >= c (c - smax)   and   -s3 >= d  <=>  tau^2 >= d (d + smin)
+// (squaring is safe: where the right-hand side of the root inequality is negative, these hold
+// too). Tension against shear by smax >= tau, i.e. smax >= 0 and smax^2 >= tau^2.
+// tau2 is tau^2; the vectorised kernel repeats this lane by lane.
+inline BondFailure failure_mode(const BondLawParams& p, const Bond& b, double smax, double smin, double tau2) {
+  const double c = p.tensile_strength * b.strength_factor, d = p.compressive_strength * b.strength_factor;
+  if (tau2 >= c * (c - smax)) return (smax >= 0.0 && smax * smax >= tau2) ? BondFailure::Tension : BondFailure::Shear;
+  if (tau2 >= d * (d + smin)) return BondFailure::Compression;
   return BondFailure::None;
 }
 
@@ -208,7 +208,7 @@ void System::bond_forces_() {
       const std::uint32_t i = b.i, j = b.j;
       const Vec3 dx = st_.pos[j] - st_.pos[i];
       const double dist = dx.norm();
-      const Vec3 n = dx / dist;
+      const Vec3 n = dx * (1.0 / dist);
       const double ri = st_.radius[i], rj = st_.radius[j];
       if (!b.intact) {
         // collision contact of a broken pair
@@ -257,13 +257,14 @@ void System::bond_forces_() {
         continue;
       }
       const double L0 = b.length;
+      const double inv_L0 = 1.0 / L0;
       const double li = dist * ri / (ri + rj), lj = dist - li;
       const Vec3 vrel = (st_.vel[j] - st_.angvel[j].cross(lj * n)) - (st_.vel[i] + st_.angvel[i].cross(li * n));
       const Vec3 vt = vrel - vrel.dot(n) * n;
       // objective update: carry tangential strains into the current bond plane
       rotate_into_plane(b.gam_s, n);
       const Vec3 gs_old = b.gam_s;
-      b.gam_s += vt * (dt / L0);
+      b.gam_s += vt * (dt * inv_L0);
       double rb = b.radius;
       const double gt_old = b.gam_t;
       Vec3 gb_old = Vec3::Zero();
@@ -272,32 +273,33 @@ void System::bond_forces_() {
         gb_old = b.gam_b;
         const Vec3 wrel = st_.angvel[j] - st_.angvel[i];
         const double wn = wrel.dot(n);
-        b.gam_t += wn * dt * rb / L0;
-        b.gam_b += (wrel - wn * n) * (dt * rb / L0);
+        const double peripheral = dt * rb * inv_L0;  // rotation -> peripheral strain
+        b.gam_t += wn * peripheral;
+        b.gam_b += (wrel - wn * n) * peripheral;
       }
       const double eps_old = b.eps_n;
-      b.eps_n = (dist - L0) / L0 - b.vp_n;
+      b.eps_n = (dist - L0) * inv_L0 - b.vp_n;
       b.age += dtp;
 
-      // creep (eq. 12), then neck growth by pressure sintering (eq. 16)
+      // creep (eq. 12), then neck growth by pressure sintering (eq. 16). Each component relaxes
+      // its strain by the ratio sigma / s_tr; the released energy 0.5 (s_tr^2 - s^2) / M is
+      // written 0.5 M (e_tr^2 - e^2), so no division by a modulus is left.
       if (p.creep) {
-        const double A = bond_area(rb), I = bond_inertia(rb), J = bond_polar(rb);
+        const double A = bond_area(rb);
         const double fpm = pressure_melting_factor(p, E * b.eps_n);
         const double Cu = p.creep_uniaxial * fpm, Cs = p.creep_shear * fpm;
-        const double s_tr = E * b.eps_n;
-        const double s = relax_stress(p.ice, p.integrator, E, Cu, dtp, s_tr, E * eps_old);
-        const double dvp = (s_tr - s) / E;
+        const double e_tr = b.eps_n;
+        b.eps_n = e_tr * relax_ratio(p.ice, p.integrator, E, Cu, dtp, E * e_tr, E * eps_old);
+        const double dvp = e_tr - b.eps_n;
         b.vp_n += dvp;
-        b.eps_n = s / E;
-        double w = 0.5 * (s_tr * s_tr - s * s) / E * A * L0;
+        double w = 0.5 * E * (e_tr * e_tr - b.eps_n * b.eps_n) * A * L0;
         w += relax_vector(p, G, Cs, dtp, b.gam_s, gs_old, b.vp_s) * A * L0;
         if (p.rotation) {
-          const double t_tr = G * b.gam_t;
-          const double t = relax_stress(p.ice, p.integrator, G, Cs, dtp, t_tr, G * gt_old);
-          b.vp_t += (t_tr - t) / G;
-          b.gam_t = t / G;
-          w += 0.5 * (t_tr * t_tr - t * t) / G * J * L0 / (rb * rb);
-          w += relax_vector(p, E, Cu, dtp, b.gam_b, gb_old, b.vp_b) * I * L0 / (rb * rb);
+          const double t_tr = b.gam_t;
+          b.gam_t = t_tr * relax_ratio(p.ice, p.integrator, G, Cs, dtp, G * t_tr, G * gt_old);
+          b.vp_t += t_tr - b.gam_t;
+          w += 0.5 * G * (t_tr * t_tr - b.gam_t * b.gam_t) * bond_polar_over_r2(rb) * L0;
+          w += relax_vector(p, E, Cu, dtp, b.gam_b, gb_old, b.vp_b) * bond_inertia_over_r2(rb) * L0;
         }
         acc.creep += w;
         if (p.growth && dvp < 0.0) {
@@ -308,8 +310,9 @@ void System::bond_forces_() {
             const double hnew = std::max(hgt + dvp * L0, 0.0);  // dvp < 0: creep shortening
             const double rnew = std::min(std::sqrt(R * R - hnew * hnew), rcap);
             // peripheral rotational strains are phi r_b / L: keep the rotations, rescale
-            b.gam_t *= rnew / rb;
-            b.gam_b *= rnew / rb;
+            const double f = rnew / rb;
+            b.gam_t *= f;
+            b.gam_b *= f;
             b.radius = rb = rnew;
           }
         }
@@ -336,7 +339,7 @@ void System::bond_forces_() {
       const Vec3 sb = E * b.gam_b;
       Vec3 F = sn * A * n + ts * A;  // on grain i
       Vec3 M = Vec3::Zero();
-      if (p.rotation) M = (tt * bond_polar(rb) / rb) * n + sb * (bond_inertia(rb) / rb);
+      if (p.rotation) M = (tt * bond_polar_over_r(rb)) * n + sb * bond_inertia_over_r(rb);
       // bond dashpots (internal friction of the ice neck): c = 2 zeta sqrt(m* k) per mode,
       // on the relative velocities; the work they absorb is booked as damping
       if (p.damping_ratio > 0.0 && dt > 0.0) {
@@ -360,11 +363,19 @@ void System::bond_forces_() {
       Vec3 Ti = li * nxF + M, Tj = lj * nxF - M;
 
       // fracture: principal stresses at the most loaded point of the neck periphery
+      // (peripheral: bending adds to the normal stress, torsion to the shear; nominal: the mean
+      // stresses over the neck, and no square root at all)
       if (p.fracture) {
-        const double sbn = sb.norm();
-        const BondFailure mode = failure_mode(p, b, sn, ts.norm(), tt, sbn);
+        double smax = sn, smin = sn, tau2 = ts.squaredNorm();
+        if (!p.nominal_fracture) {
+          const double sbn = sb.norm(), tau = std::sqrt(tau2) + std::fabs(tt);
+          smax = sn + sbn;
+          smin = sn - sbn;
+          tau2 = tau * tau;
+        }
+        const BondFailure mode = failure_mode(p, b, smax, smin, tau2);
         if (mode != BondFailure::None) {
-          acc.fracture += break_bond(p, b, mode, sn, ts, tt, sbn, rb, L0, ri + rj - dist, physical_time_ + dtp);
+          acc.fracture += break_bond(p, b, mode, sn, ts, tt, sb.norm(), rb, L0, ri + rj - dist, physical_time_ + dtp);
           F.setZero(); Ti.setZero(); Tj.setZero();
         }
       }

@@ -133,26 +133,38 @@ inline void store_state(double* base, const long long* kd, bool full, const bool
   }
 }
 
-inline V area(V r) { return kPi * r * r; }
-inline V inertia(V r) { return 0.25 * kPi * r * r * r * r; }
-inline V polar(V r) { return 0.5 * kPi * r * r * r * r; }
+inline bool any(Mask m) {
+  for (int l = 0; l < W; ++l)
+    if (m[l]) return true;
+  return false;
+}
 
-// relax_stress, exact power law with n = 3 (bond.hpp)
-inline V relax(double M2, V coef, double dtp, V s) {
-  const V x = M2 * coef * dtp * s * s;  // M2 = 2 M, the scalar code's 2.0 * M
-  return sel(x < 1e-14, s * (1.0 - 0.5 * x), s / vsqrt(1.0 + x));
+inline V area(V r) { return kPi * r * r; }
+inline V inertia_over_r(V r) { return 0.25 * kPi * r * r * r; }
+inline V polar_over_r(V r) { return 0.5 * kPi * r * r * r; }
+inline V inertia_over_r2(V r) { return 0.25 * kPi * r * r; }
+inline V polar_over_r2(V r) { return 0.5 * kPi * r * r; }
+
+// relax_ratio_cubic of bond.hpp, x = 2 M coef dt |s_tr|^2: the series where it is exact, the
+// division and square root only when a lane needs them
+inline V relax_ratio(double M2, V coef, double dtp, V s_tr) {
+  const V x = M2 * coef * dtp * s_tr * s_tr;  // M2 = 2 M, the scalar code's 2.0 * M
+  const Mask series = x < kRelaxSeriesLimit;
+  const V r = 1.0 - x * (0.5 - x * (0.375 - x * 0.3125));
+  if (!any(~series)) return r;
+  return sel(series, r, 1.0 / vsqrt(1.0 + x));
 }
 
 // relax_vector of bond_forces.cpp
 inline V relax_vec(double M, V coef, double dtp, V3& strain, V& vp) {
-  const V g_tr = vsqrt(sqnorm(strain));
-  const Mask nz = g_tr != 0.0;
-  const V s_tr = M * g_tr;
-  const V s = relax(2.0 * M, coef, dtp, s_tr);
-  const V g = s / M;
+  const V g2 = sqnorm(strain);
+  const Mask nz = g2 != 0.0;
+  const V g_tr = vsqrt(g2);
+  const V r = relax_ratio(2.0 * M, coef, dtp, M * g_tr);
+  const V g = g_tr * r;
   vp = sel(nz, vp + (g_tr - g), vp);
-  strain = sel3(nz, mul(strain, g / g_tr), strain);
-  return sel(nz, 0.5 * (s_tr * s_tr - s * s) / M, splat(0.0));
+  strain = sel3(nz, mul(strain, r), strain);
+  return sel(nz, 0.5 * M * (g2 - g * g), splat(0.0));
 }
 
 // rotate_into_plane of vec.hpp
@@ -212,22 +224,25 @@ double SNOWDEM_SIMD_NAME(const BondKernelArgs& a, std::size_t begin, std::size_t
     // ---- kinematics
     const V3 dx = sub(pj, pi);
     const V dist = vsqrt(sqnorm(dx));
-    const V3 n = {dx.x / dist, dx.y / dist, dx.z / dist};
+    const V inv_dist = 1.0 / dist;
+    const V3 n = {dx.x * inv_dist, dx.y * inv_dist, dx.z * inv_dist};
+    const V inv_L0 = 1.0 / L0;
     const V li = dist * ri / (ri + rj), lj = dist - li;
     const V3 vrel = sub(sub(vj, cross(wj, mul(lj, n))), add(vi, cross(wi, mul(li, n))));
     const V3 vt = sub(vrel, mul(dot(vrel, n), n));
     rotate_into_plane(gam_s, n);
-    gam_s = add(gam_s, mul(vt, dt / L0));
+    gam_s = add(gam_s, mul(vt, dt * inv_L0));
     rotate_into_plane(gam_b, n);
     const V3 wrel = sub(wj, wi);
     const V wn = dot(wrel, n);
-    gam_t = gam_t + wn * dt * rb / L0;
-    gam_b = add(gam_b, mul(sub(wrel, mul(wn, n)), dt * rb / L0));
-    eps_n = (dist - L0) / L0 - vp_n;
+    const V peripheral = dt * rb * inv_L0;
+    gam_t = gam_t + wn * peripheral;
+    gam_b = add(gam_b, mul(sub(wrel, mul(wn, n)), peripheral));
+    eps_n = (dist - L0) * inv_L0 - vp_n;
     age = age + dtp;
 
     // ---- creep (eq. 12), with the pressure-melting factor of a compressed neck
-    const V A = area(rb), I = inertia(rb), J = polar(rb);
+    const V A = area(rb);
     V fpm = splat(1.0);
     if (a.pressure_melting) {
       const V sig = E * eps_n;
@@ -243,36 +258,36 @@ double SNOWDEM_SIMD_NAME(const BondKernelArgs& a, std::size_t begin, std::size_t
         if (need_exp[l]) fpm[l] = std::exp(x[l]);
     }
     const V Cu = a.creep_uniaxial * fpm, Cs = a.creep_shear * fpm;
-    const V s_tr = E * eps_n;
-    const V s = relax(2.0 * E, Cu, dtp, s_tr);
-    const V dvp = (s_tr - s) / E;
+    const V e_tr = eps_n;
+    eps_n = e_tr * relax_ratio(2.0 * E, Cu, dtp, E * e_tr);
+    const V dvp = e_tr - eps_n;
     vp_n = vp_n + dvp;
-    eps_n = s / E;
-    V w = 0.5 * (s_tr * s_tr - s * s) / E * A * L0;
+    V w = 0.5 * E * (e_tr * e_tr - eps_n * eps_n) * A * L0;
     w = w + relax_vec(G, Cs, dtp, gam_s, vp_s) * A * L0;
     {
-      const V t_tr = G * gam_t;
-      const V t = relax(2.0 * G, Cs, dtp, t_tr);
-      vp_t = vp_t + (t_tr - t) / G;
-      gam_t = t / G;
-      w = w + 0.5 * (t_tr * t_tr - t * t) / G * J * L0 / (rb * rb);
-      w = w + relax_vec(E, Cu, dtp, gam_b, vp_b) * I * L0 / (rb * rb);
+      const V t_tr = gam_t;
+      gam_t = t_tr * relax_ratio(2.0 * G, Cs, dtp, G * t_tr);
+      vp_t = vp_t + (t_tr - gam_t);
+      w = w + 0.5 * G * (t_tr * t_tr - gam_t * gam_t) * polar_over_r2(rb) * L0;
+      w = w + relax_vec(E, Cu, dtp, gam_b, vp_b) * inertia_over_r2(rb) * L0;
     }
     if (a.growth) {  // neck growth by pressure sintering (eq. 16)
       const V R = cap;
       const V rcap = a.max_radius_ratio * R;
       const Mask grow = (dvp < 0.0) & (rb < rcap);
-      V h2 = R * R - rb * rb;
-      h2 = sel(h2 < 0.0, splat(0.0), h2);
-      const V hgt = vsqrt(h2);
-      V hnew = hgt + dvp * L0;
-      hnew = sel(hnew < 0.0, splat(0.0), hnew);
-      V rnew = vsqrt(R * R - hnew * hnew);
-      rnew = sel(rcap < rnew, rcap, rnew);
-      const V f = rnew / rb;
-      gam_t = sel(grow, gam_t * f, gam_t);
-      gam_b = sel3(grow, mul(gam_b, f), gam_b);
-      rb = sel(grow, rnew, rb);
+      if (any(grow)) {
+        V h2 = R * R - rb * rb;
+        h2 = sel(h2 < 0.0, splat(0.0), h2);
+        const V hgt = vsqrt(h2);
+        V hnew = hgt + dvp * L0;
+        hnew = sel(hnew < 0.0, splat(0.0), hnew);
+        V rnew = vsqrt(R * R - hnew * hnew);
+        rnew = sel(rcap < rnew, rcap, rnew);
+        const V f = rnew / rb;
+        gam_t = sel(grow, gam_t * f, gam_t);
+        gam_b = sel3(grow, mul(gam_b, f), gam_b);
+        rb = sel(grow, rnew, rb);
+      }
     }
 
     // ---- stresses (eq. 13, corrected), forces and moments (eqs. 14-15)
@@ -283,23 +298,25 @@ double SNOWDEM_SIMD_NAME(const BondKernelArgs& a, std::size_t begin, std::size_t
     const V3 sb = mul(E, gam_b);
     const V snA = sn * A2;
     const V3 F = add(mul(snA, n), mul(ts, A2));
-    const V3 Mo = add(mul(tt * polar(rb) / rb, n), mul(sb, inertia(rb) / rb));
+    const V3 Mo = add(mul(tt * polar_over_r(rb), n), mul(sb, inertia_over_r(rb)));
     const V3 nxF = cross(n, F);
     const V3 Ti = add(mul(li, nxF), Mo), Tj = sub(mul(lj, nxF), Mo);
 
-    // ---- fracture test; the caller books a broken bond
+    // ---- fracture test (failure_mode of bond_forces.cpp); the caller books a broken bond
     Mask mode = msplat(0);
     if (a.fracture) {
-      const V sbn = vsqrt(sqnorm(sb));
-      const V tsn = vsqrt(sqnorm(ts));
-      const V tau = a.nominal_fracture ? tsn : tsn + vabs(tt);
-      const V smax = a.nominal_fracture ? sn : sn + sbn;
-      const V smin = a.nominal_fracture ? sn : sn - sbn;
-      const V s1 = 0.5 * smax + vsqrt(0.25 * smax * smax + tau * tau);
-      const V s3 = 0.5 * smin - vsqrt(0.25 * smin * smin + tau * tau);
-      const Mask tension = s1 >= a.tensile_strength * sf;
-      const Mask compression = -s3 >= a.compressive_strength * sf;
-      mode = tension ? (smax >= tau ? msplat(1) : msplat(2)) : (compression ? msplat(3) : msplat(0));
+      V smax = sn, smin = sn, tau2 = sqnorm(ts);
+      if (!a.nominal_fracture) {
+        const V sbn = vsqrt(sqnorm(sb)), tau = vsqrt(tau2) + vabs(tt);
+        smax = sn + sbn;
+        smin = sn - sbn;
+        tau2 = tau * tau;
+      }
+      const V c = a.tensile_strength * sf, d = a.compressive_strength * sf;
+      const Mask tension = tau2 >= c * (c - smax);
+      const Mask compression = tau2 >= d * (d + smin);
+      const Mask normal = (smax >= 0.0) & (smax * smax >= tau2);
+      mode = tension ? (normal ? msplat(1) : msplat(2)) : (compression ? msplat(3) : msplat(0));
     }
 
     // ---- stores (intact lanes only)

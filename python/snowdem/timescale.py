@@ -21,8 +21,9 @@ from . import ice
 QUASI_STATIC_INERTIAL_NUMBER = 1e-3  # GDR MiDi (2004), Eur. Phys. J. E: quasi-static regime
 #: inertial number the automatic choice aims at (an effective rate of 0.05 1/s for 5 mm grains).
 #: Measured on the bonded 408 kg/m^3 'small' sample (nominal fracture criterion), the yield
-#: strength of time-scaled runs against real time: effective rate 0.05 1/s: -0.3 % (at 4e-2 1/s)
-#: and -2.7 % (at 4e-3 1/s); 0.08 1/s: -2.3 %; 0.2 1/s: -8 % and -14 %
+#: strength of time-scaled runs against real time: at 0.05 1/s a mean difference of -0.3 % (at
+#: 4e-2 1/s) and -0.6 % (4e-3 1/s) over 8 samples, single samples scattering by sd 0.5 % and
+#: 3.7 %; 0.08 1/s: -2.3 %; 0.2 1/s: -8 % and -14 % (one sample)
 #: (docs/numerics.md, validation/speed_accuracy.py, tests/test_time_scaling_accuracy.py)
 AUTO_INERTIAL_NUMBER = 7.5e-5
 #: stress at which the inertial number is judged (Pa): the low end of the strengths of the

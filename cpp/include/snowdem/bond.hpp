@@ -1,5 +1,6 @@
 // Sintered ice bonds (reference paper, sect. 2.2, eqs. 10-16): the state of one bond and the
-// laws that update it. The kernel that loops over bonds lives in bond_kernel.cpp.
+// laws that update it. The kernel that loops over bonds lives in bond_forces.cpp (vectorised:
+// bond_simd_kernel.inc).
 //
 // Kinematics (eq. 11): normal strain from the current centre distance (exact, no drift);
 // shear, torsion and bending strains accumulated from the relative translational and
@@ -18,6 +19,7 @@
 #include <cmath>
 #include <cstdint>
 
+#include "snowdem/bond_simd.hpp"
 #include "snowdem/contact.hpp"
 #include "snowdem/ice.hpp"
 #include "snowdem/vec.hpp"
@@ -83,6 +85,12 @@ struct BondLawParams {
 inline double bond_area(double r) { return kPi * r * r; }
 inline double bond_inertia(double r) { return 0.25 * kPi * r * r * r * r; }  // I
 inline double bond_polar(double r) { return 0.5 * kPi * r * r * r * r; }     // J
+// The same over r_b and r_b^2, as the moments (J / r_b, I / r_b) and the peripheral strain
+// energies (J / r_b^2, I / r_b^2) use them: written out, so the kernels need no division.
+inline double bond_inertia_over_r(double r) { return 0.25 * kPi * r * r * r; }
+inline double bond_polar_over_r(double r) { return 0.5 * kPi * r * r * r; }
+inline double bond_inertia_over_r2(double r) { return 0.25 * kPi * r * r; }
+inline double bond_polar_over_r2(double r) { return 0.5 * kPi * r * r; }
 
 // Relax a stress over a physical time dt_phys at a constant elastic modulus M under the creep
 // law rate = coef * f(sigma). Given the trial stress (elastic predictor) and the stress at the
@@ -94,14 +102,32 @@ inline double bond_polar(double r) { return 0.5 * kPi * r * r * r * r; }     // 
 double relax_stress_general(const IceParams& ice, CreepIntegrator integ, double M, double coef,
                             double dt_phys, double s_trial, double s_old);
 
-// The hot path (exact power law, n = 3) inline; everything else in creep.cpp.
+// sigma / s_tr of the exact update with n = 3, (1 + x)^(-1/2) with x = 2 M coef dt |s_tr|^2.
+// Below x = 1e-4 (the usual step: creep is slow against the grain vibration) the series to x^3
+// is exact to round-off (the next term, 35/128 x^4 <= 2.7e-17, is below half an ulp) and saves
+// a division and a square root per component; the vectorised kernel repeats it lane by lane.
+inline double relax_ratio_cubic(double x) {
+  if (x < simd::kRelaxSeriesLimit) return 1.0 - x * (0.5 - x * (0.375 - x * 0.3125));
+  return 1.0 / std::sqrt(1.0 + x);
+}
+
+// The ratio sigma / s_tr of relax_stress: the hot path (exact power law, n = 3) inline, every
+// other law and integrator through relax_stress_general. The kernels relax a strain by this
+// ratio, which spares them the divisions by the modulus. A zero trial stress stays zero (the
+// explicit rule would move it by the old stress's creep; that demonstration-only case is lost).
+inline double relax_ratio(const IceParams& ice, CreepIntegrator integ, double M, double coef, double dt_phys,
+                          double s_trial, double s_old) {
+  if (integ == CreepIntegrator::Exact && ice.creep_law == CreepLaw::Power && ice.creep_exponent == 3.0)
+    return relax_ratio_cubic(2.0 * M * coef * dt_phys * s_trial * s_trial);
+  if (s_trial == 0.0) return 1.0;
+  return relax_stress_general(ice, integ, M, coef, dt_phys, s_trial, s_old) / s_trial;
+}
+
+// The stress itself (unit tests and the Python binding check it against the closed forms).
 inline double relax_stress(const IceParams& ice, CreepIntegrator integ, double M, double coef,
                            double dt_phys, double s_trial, double s_old) {
-  if (integ == CreepIntegrator::Exact && ice.creep_law == CreepLaw::Power && ice.creep_exponent == 3.0) {
-    const double x = 2.0 * M * coef * dt_phys * s_trial * s_trial;
-    if (x < 1e-14) return s_trial * (1.0 - 0.5 * x);  // creep negligible this step
-    return s_trial / std::sqrt(1.0 + x);
-  }
+  if (integ == CreepIntegrator::Exact && ice.creep_law == CreepLaw::Power && ice.creep_exponent == 3.0)
+    return s_trial * relax_ratio_cubic(2.0 * M * coef * dt_phys * s_trial * s_trial);
   return relax_stress_general(ice, integ, M, coef, dt_phys, s_trial, s_old);
 }
 

@@ -16,6 +16,9 @@ namespace snowdem {
 namespace simd {
 
 constexpr int kBondStateDoubles = 16;
+// Below this x = 2 M coef dt |s_tr|^2 both kernels relax a stress by a series (bond.hpp,
+// relax_ratio_cubic) instead of a division and a square root.
+constexpr double kRelaxSeriesLimit = 1e-4;
 
 struct BondKernelArgs {
   // Bond fields, array-of-structures: field of bond k at ptr[k * stride] (stride in elements
