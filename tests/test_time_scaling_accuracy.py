@@ -5,17 +5,18 @@ The brittle peak of one 147-grain sample is the highest tooth of a sawtooth, and
 wins moves with any small change of the dynamics: paired with its real-time run, a time-scaled
 run of the same sample differs by a scatter of sd 0.8 % (4e-2 1/s, S = 1.25) and 3.7 % (4e-3 1/s,
 S = 12.5; single runs -8.5 to +3.8 %), and S = 3 scatters as much (sd 3.1 %), so the scatter is the
-sample's, not the scaling's (8 seeds, docs/numerics.md). What time scaling must not do is shift
-the yield strength: the test asserts the mean of the paired differences over 8 samples (standard
-error about 1.3 % at 4e-3 1/s) within 3 %, and that every sample peaks inside the run.
+sample's, not the scaling's (8 seeds, docs/numerics.md; validation/scaling_bias.py). What time
+scaling must not do is shift the yield strength: the test asserts the mean of the paired
+differences over 12 samples (standard error about 1.1-1.6 % at 4e-3 1/s) within 3 %, and that
+every sample peaks inside the run.
 """
 import numpy as np
 import pytest
 
 import snowdem as sd
 
-SEEDS = range(1, 9)
-FINAL_STRAIN = {4e-2: 0.003, 4e-3: 0.002}  # past every sample's peak (one peaks at 0.2 % at 4e-2)
+SEEDS = range(1, 13)
+FINAL_STRAIN = {4e-2: 0.003, 4e-3: 0.003}  # past every sample's peak (some peak at 0.19-0.2 %)
 
 
 @pytest.fixture(scope="module")

@@ -174,7 +174,7 @@ def build_parser():
     v = sub.add_parser("validate", help="reproduce the paper's findings and compare with the literature; "
                                         "writes a markdown report with figures")
     v.add_argument("--quick", action="store_true",
-                   help="small samples, time-scaled (about 4 min on 2 cores); default: the paper's samples (hours)")
+                   help="small samples, time-scaled (about 1-5 min on 2 cores); default: the paper's samples (hours)")
     v.add_argument("--case", action="append", metavar="NAME",
                    help="run only this case (repeatable); names: " + ", ".join(_case_names()))
     v.add_argument("--store", default="validation-runs", help="directory of the runs (resumable)")

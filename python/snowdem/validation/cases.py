@@ -101,8 +101,8 @@ class BrittleOnsetAtLowDensity(Case):
     finding = "brittle failure starts where the sample is least dense"
     tolerance = ("the first quarter of the bonds to break sit in grains of lower mean Voronoi density than the "
                  "bonds as a whole (difference > 0)")
-    known_deviation = ("quick level: the first quarter of the broken bonds sit in denser cells (462 vs 440 kg/m3 "
-                       "Voronoi density). The 147-grain sample has no height gradient of density like the paper's "
+    known_deviation = ("quick level: the first quarter of the broken bonds sit in denser cells (439 vs 426 kg/m3 "
+                       "Voronoi density; 462 vs 440 with the sample of the previous build). The 147-grain sample has no height gradient of density like the paper's "
                        "deposited samples (Fig. 3); the full level is not run yet")
 
     def points(self, level):
@@ -142,8 +142,8 @@ class TransitionalSoftening(Case):
     tolerance = "qualitative: regime 'transitional' (no abrupt drop, end stress < 80 % of the peak) at all three"
     temperatures = (-4.0, -10.0, -16.0)
     known_deviation = ("quick level, calibrated neck creep (F = 1000, docs/physics.md): no collapse at 4e-4 1/s "
-                       "but no softening either -- the stress is still at 97-99 % of its peak (120-150 kPa) at 8 % "
-                       "strain (-4 and -16 C ductile, -10 C with 3 small drops); with bulk-ice creep (F = 1) all "
+                       "but no softening either -- the stress is still at 96-99 % of its peak (95-135 kPa) at 8 % "
+                       "strain (-4 and -10 C ductile, -16 C with small drops); with bulk-ice creep (F = 1) all "
                        "three collapsed to 0-8 kPa after an 80-86 kPa peak. 8 % strain may be too short to see "
                        "the paper's softening (its Fig. 8 softens from about 5 % to 20 %)")
 
@@ -292,7 +292,8 @@ class ConfinedThresholdDensity(Case):
     finding = "the threshold density of a confined test at 4 1/s lies in 420-460 kg/m3 (initial density 408)"
     tolerance = ("inside the measured range: the paper's back-projection of the continuous part of the curve "
                  "(snowdem.analysis.threshold_density)")
-    known_deviation = ("quick level: 563 kg/m3, 103 above the range: in the 147-grain mould (6 grain diameters "
+    known_deviation = ("quick level: 545 kg/m3, 85 above the range (563 with the previous build's sample): in the "
+                       "147-grain mould (6 grain diameters "
                        "across) drops go on to MPa stresses, so the continuous part starts late")
 
     def points(self, level):
@@ -318,15 +319,104 @@ class ConfinedThresholdDensity(Case):
                             PAPER, threshold_density=thr)
 
 
+class SecondBrittleness(Case):
+    name = "second_brittleness"
+    figure = "Figs. 14-15"
+    finding = ("above about 5e-2 1/s (the second kind of brittleness) the strength hardly changes with the strain "
+               "rate, the temperature and the bonding")
+    tolerance = ("each ratio within 1/1.2-1.2 (a choice: 'hardly changes' read as within 20 %, about five times "
+                 "the sd of one small sample's brittle peak, docs/numerics.md): yield at 4 against 0.4 1/s "
+                 "(-10 C); at 4 1/s, -4 C against -16 C; at 4 1/s, N_b 4.0 / r_b/r_g 0.9 against 3.0 / 0.5")
+    limit = 1.2
+    in_default_tests = True
+    known_deviation = ("quick level: flat in rate (x1.06 from 0.4 to 4 1/s) and temperature (x0.96 from -16 to "
+                       "-4 C) as found, but not in bonding: N_b 4.0, r_b/r_g 0.9 is x3.75 stronger than 3.0, 0.5 at "
+                       "4 1/s. A bond's fracture force scales with its neck area (r_b^2) at every rate in the "
+                       "model, and at 4 1/s nothing (creep, sintering) relaxes it; the paper's statement covers "
+                       "bonding too")
+
+    def points(self, level):
+        # the 4 1/s, -10 C run is the one of yield_vs_rate (same point, shared in the store)
+        fs = 0.03 if level == "quick" else 0.1
+        pt = lambda **kw: point(level, final_strain=fs, **{"strain_rate": 4.0, "temperature_c": -10.0, **kw})
+        return {"rate_4": pt(), "rate_0.4": pt(strain_rate=0.4), "T_-4": pt(temperature_c=-4.0),
+                "T_-16": pt(temperature_c=-16.0), "nb_4_rb_0.9": pt(coordination=4.0, bond_ratio=0.9)}
+
+    def judge(self, results, level, samples=None):
+        y = {k: r.yield_strength for k, r in results.items()}
+        ratios = {"rate (4 / 0.4 1/s)": y["rate_4"] / y["rate_0.4"],
+                  "temperature (-4 / -16 C)": y["T_-4"] / y["T_-16"],
+                  "bonding (N_b 4.0, 0.9 / 3.0, 0.5)": y["nb_4_rb_0.9"] / y["rate_4"]}
+        off = {k: v for k, v in ratios.items() if not (1 / self.limit <= v <= self.limit)}
+        row = literature.find("second_kind_brittleness_rate", mode="unconfined").iloc[0]
+        ours = ("; ".join(f"{k}: {_kpa(v)}" for k, v in y.items()) + " | ratios " +
+                ", ".join(f"{k} {v:.2f}" for k, v in ratios.items()))
+        gap = "-" if not off else "; ".join(f"{k} x{v:.2f}" for k, v in off.items())
+        return self.outcome(f"strength hardly changes above {row.value:g} 1/s [{literature.short_citation(row)}, "
+                            f"its ref. 18]", ours, gap, not off, PAPER, yields=y, ratios=ratios)
+
+
+class ConfinedTemperature(Case):
+    name = "confined_temperature"
+    figure = "Figs. 16-17"
+    finding = ("confined compression at 4 1/s splits at about -10 C: above it the gradient of the stress-strain "
+               "curve falls continuously with strain, below it the gradient stays about constant at large strains")
+    tolerance = ("ordering (511 kg/m3, 4 1/s): the gradient ratio (least-squares slope over 20-30 % strain / over "
+                 "10-20 %) below 1 at -4 C, and larger at -16 C than at -4 C")
+    temperatures = (-4.0, -16.0)
+    in_default_tests = True
+    known_deviation = ("quick level: the gradient rises with strain at both temperatures (20-30 % over 10-20 %: "
+                       "x1.15 at -4 C, x1.09 at -16 C), the densifying packing stiffening, with no split at -10 C. "
+                       "Likely cause: past the yield point the stress is carried by grain contacts, whose laws "
+                       "depend on temperature only through hardness and friction and do not creep; the paper "
+                       "ascribes the split to creep at the micro-scale")
+
+    def points(self, level):
+        fs = 0.3 if level == "quick" else 0.4
+        return {f"T_{t:g}": point(level, strain_rate=4.0, temperature_c=t, final_strain=fs, mode="confined",
+                                  density=511.0, coordination=3.5) for t in self.temperatures}
+
+    def plot(self, results):
+        from ..plot import plot_confined_stress_density
+
+        return plot_confined_stress_density(list(results.values()))
+
+    @staticmethod
+    def gradient_ratio(result):
+        e = np.asarray(result.series["strain"])
+        s = np.asarray(result.series["stress_top"])
+
+        def slope(lo, hi):
+            m = (e >= lo) & (e <= hi)
+            return float(np.polyfit(e[m], s[m], 1)[0])
+
+        return slope(0.2, 0.3) / slope(0.1, 0.2)
+
+    def judge(self, results, level, samples=None):
+        g = {t: self.gradient_ratio(results[f"T_{t:g}"]) for t in self.temperatures}
+        warm, cold = g[-4.0], g[-16.0]
+        ok = warm < 1.0 and cold > warm
+        row = literature.find("brittle_confined_regime_separation_temperature", mode="confined").iloc[0]
+        ours = ", ".join(f"{t:g} C: {v:.2f}" for t, v in g.items()) + " (gradient 20-30 % / 10-20 %)"
+        if ok:
+            gap = "-"
+        else:
+            gap = (f"gradient rising at -4 C (x{warm:.2f})" if warm >= 1.0 else "") + \
+                  ("; " if warm >= 1.0 and cold <= warm else "") + \
+                  (f"-16 C not above -4 C ({cold:.2f} vs {warm:.2f})" if cold <= warm else "")
+        return self.outcome(f"two regions split at {row.value:g} C [{literature.short_citation(row)}]", ours, gap,
+                            ok, PAPER, gradient_ratio=g)
+
+
 CASES = {c.name: c for c in (BrittleSawtooth(), BrittleOnsetAtLowDensity(), TransitionalSoftening(),
                              DuctilePlateau(), YieldVersusRate(), BondingStrength(), ConfinedDensity(),
-                             ConfinedThresholdDensity())}
+                             ConfinedThresholdDensity(), SecondBrittleness(), ConfinedTemperature())}
 
 #: findings of the paper that no case checks yet (listed in the report, so nobody mistakes silence for a pass)
 NOT_CHECKED = [
     ("Fig. 14 magnitudes", "yield strengths within the measured spread: no traceable measured strengths at the "
                            "paper's densities, temperatures and rates (validation/data/README.md)"),
-    ("Fig. 15 asymptote", "the strength-vs-rate asymptote above about 5e-2 1/s for strong bonding"),
-    ("Fig. 17 temperature", "the change of gradient of the confined response around -10 C"),
-    ("second brittleness", "the second kind of brittleness above ~5e-2 1/s at -7 to -8 C (ref. 18 via the paper)"),
+    ("transition rate of the second brittleness", "the rate of ~5e-2 1/s at -7 to -8 C at which the strength "
+                                                  "stops changing (ref. 18 via the paper): second_brittleness "
+                                                  "checks only that it is flat above"),
 ]

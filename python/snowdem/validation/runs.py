@@ -2,8 +2,9 @@
 
 quick: the 147-grain 'small' cylinder (30 x 30 mm), time-scaled to an effective rate of
        QUICK_EFFECTIVE_RATE (about a minute a run on one core); the scaling lowers brittle
-       strengths by roughly 10-20 % (the measured ladder in docs/numerics.md), so quick results
-       are checked for the shape of the findings, not for magnitudes.
+       strengths by about 6.5 % on average and a single sample scatters by about 5 % besides
+       (validation/scaling_bias.py at 0.55 1/s, docs/numerics.md), so quick results are checked
+       for the shape of the findings, not for magnitudes.
 full:  the paper's 70 x 80 mm cylinders (2,100-3,000 grains) with the automatic, accurate
        time scaling (hours per run: see validation/README.md).
 Runs are sweep points: they run in parallel, land in a store as they finish, and a stopped
@@ -14,7 +15,7 @@ from ..presets import preset
 QUICK_EFFECTIVE_RATE = 0.5  # 1/s; inertial number ~1e-3 on the small sample at 100 kPa
 #: particle-steps a full-level run may take: enough for the accurate automatic scaling (I = 7.5e-5,
 #: about 2.2e10 particle-steps for 30 % strain on the 408 kg/m^3 paper sample). With the default
-#: budget (2e9) the slow rates would be capped at an effective 0.55 1/s, ~10 % low in brittle
+#: budget (2e9) the slow rates would be capped at an effective 0.55 1/s, ~6.5 % low in brittle
 #: yield (docs/numerics.md, speed against accuracy).
 FULL_BUDGET = 3e10
 LEVELS = ("quick", "full")
