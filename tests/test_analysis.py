@@ -41,3 +41,18 @@ def test_threshold_density_back_projection():
     rho = threshold_density(e, s, 408.0)
     assert rho == pytest.approx(408.0 / (1 - 0.08), rel=0.01)
     assert np.isnan(threshold_density(e, line.clip(0), 408.0))
+
+
+def test_early_collapse_far_below_the_compaction_peak_is_a_drop():
+    # the paper-size confined test at 4 1/s: one collapse from 100 kPa to ~0 at 0.1 % strain,
+    # then compaction to 8 MPa -- the tooth is 1.25 % of the peak and must still count
+    e = np.linspace(0, 0.4, 1001)
+    tooth = np.where(e < 0.001, 1e5 * e / 0.001, 0.0)
+    compaction = np.where(e > 0.13, 8e6 * ((e - 0.13) / 0.27) ** 3, 0.0)
+    s = tooth + compaction
+    drops = stress_drops(e, s)
+    assert len(drops) == 1 and drops[0][0] < 0.001 and drops[0][2] > 0.9  # the collapse, nearly to zero
+    assert classify_regime(e, s) == "brittle"
+    # a wiggle below the noise floor (0.1 % of the peak) is not a drop
+    small = np.where(e < 0.001, 8e3 * e / 0.001, 0.0) + compaction
+    assert stress_drops(e, small) == []

@@ -2,7 +2,7 @@
 
 Regime rule (docs/experiments.md), applied to the top-plate stress sigma(eps):
 * brittle: at least one abrupt drop -- from a local maximum above 20 % of the largest stress
-  so far (and 2 % of the peak), the stress falls by more than DROP_FRACTION of that maximum
+  so far (and NOISE_FLOOR = 0.5 % of the peak), the stress falls by more than DROP_FRACTION of that maximum
   within DROP_STRAIN of strain (the sawtooth of the paper's Fig. 4, or a single collapse);
 * transitional: no abrupt drop, and the stress at the end (mean over the last 10 % of the
   strain range) is below (1 - SOFTENING) of the peak: strain softening (Fig. 8);
@@ -12,6 +12,11 @@ import numpy as np
 
 DROP_FRACTION = 0.15
 DROP_STRAIN = 0.005
+# of the peak stress: maxima below it are not looked at. 0.5 %, not the 2 % of the first version:
+# on the paper's 408 kg/m3 sample a confined test at 4 1/s collapses from 98 kPa to ~0 at 0.1 %
+# strain (half the bonds break) and then compacts to 8 MPa at 40 %, so its one sawtooth tooth sat
+# at 1.2 % of the peak and was not seen (validation, full level, 2026-12-14)
+NOISE_FLOOR = 0.005
 SOFTENING = 0.2
 
 
@@ -33,9 +38,9 @@ def stress_drops(strain, stress, drop_fraction=DROP_FRACTION, drop_strain=DROP_S
     k = 0
     n = len(s)
     while k < n - 1:
-        # a local maximum above 20 % of the largest stress so far (and above a noise floor of
-        # 2 % of the peak): confined curves rise far above their early sawtooth
-        if (s[k] >= 0.2 * running[k] and s[k] >= 0.02 * peak and (k == 0 or s[k] >= s[k - 1])
+        # a local maximum above 20 % of the largest stress so far (and above the noise floor):
+        # confined curves rise far above their early sawtooth
+        if (s[k] >= 0.2 * running[k] and s[k] >= NOISE_FLOOR * peak and (k == 0 or s[k] >= s[k - 1])
                 and s[k] >= s[k + 1]):
             j = k + 1
             lowest = s[k]

@@ -292,9 +292,11 @@ class ConfinedThresholdDensity(Case):
     finding = "the threshold density of a confined test at 4 1/s lies in 420-460 kg/m3 (initial density 408)"
     tolerance = ("inside the measured range: the paper's back-projection of the continuous part of the curve "
                  "(snowdem.analysis.threshold_density)")
-    known_deviation = ("quick level: 545 kg/m3, 85 above the range (563 with the previous build's sample): in the "
-                       "147-grain mould (6 grain diameters "
-                       "across) drops go on to MPa stresses, so the continuous part starts late")
+    known_deviation = ("quick level: 545 kg/m3, 85 above the range (563 with the previous build's sample); full "
+                       "level (the paper's 408 sample, 2,139 grains): 536 kg/m3, 76 above -- so not an artefact "
+                       "of the small mould. On the paper sample the bonded skeleton collapses from 98 kPa at 0.1 % "
+                       "strain, the stress stays near zero up to 13 % strain, then rises with a last drop at 23 % "
+                       "(density 530); the continuous part starts later than in the experiments")
 
     def points(self, level):
         return {"rho_408": ConfinedDensity().points(level)["rho_408"]}
@@ -333,7 +335,8 @@ class SecondBrittleness(Case):
                        "-4 C) as found, but not in bonding: N_b 4.0, r_b/r_g 0.9 is x3.75 stronger than 3.0, 0.5 at "
                        "4 1/s. A bond's fracture force scales with its neck area (r_b^2) at every rate in the "
                        "model, and at 4 1/s nothing (creep, sintering) relaxes it; the paper's statement covers "
-                       "bonding too")
+                       "bonding too. Full level (paper samples): temperature flat (x0.98), but rate x1.41 (59 vs "
+                       "42 kPa at 4 and 0.4 1/s) and bonding x6.2")
 
     def points(self, level):
         # the 4 1/s, -10 C run is the one of yield_vs_rate (same point, shared in the store)
@@ -369,7 +372,8 @@ class ConfinedTemperature(Case):
                        "x1.15 at -4 C, x1.09 at -16 C), the densifying packing stiffening, with no split at -10 C. "
                        "Likely cause: past the yield point the stress is carried by grain contacts, whose laws "
                        "depend on temperature only through hardness and friction and do not creep; the paper "
-                       "ascribes the split to creep at the micro-scale")
+                       "ascribes the split to creep at the micro-scale. Full level (paper's 511 sample): x1.82 at "
+                       "-4 C, x1.70 at -16 C, the same picture")
 
     def points(self, level):
         fs = 0.3 if level == "quick" else 0.4
