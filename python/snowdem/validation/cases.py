@@ -102,8 +102,9 @@ class BrittleOnsetAtLowDensity(Case):
     tolerance = ("the first quarter of the bonds to break sit in grains of lower mean Voronoi density than the "
                  "bonds as a whole (difference > 0)")
     known_deviation = ("quick level: the first quarter of the broken bonds sit in denser cells (439 vs 426 kg/m3 "
-                       "Voronoi density; 462 vs 440 with the sample of the previous build). The 147-grain sample has no height gradient of density like the paper's "
-                       "deposited samples (Fig. 3); the full level is not run yet")
+                       "Voronoi density; 462 vs 440 with the sample of the previous build). The 147-grain sample "
+                       "has no height gradient of density like the paper's deposited samples (Fig. 3); the full "
+                       "level is not run yet")
 
     def points(self, level):
         return BrittleSawtooth().points(level)
@@ -341,9 +342,12 @@ class SecondBrittleness(Case):
     def points(self, level):
         # the 4 1/s, -10 C run is the one of yield_vs_rate (same point, shared in the store)
         fs = 0.03 if level == "quick" else 0.1
-        pt = lambda **kw: point(level, final_strain=fs, **{"strain_rate": 4.0, "temperature_c": -10.0, **kw})
-        return {"rate_4": pt(), "rate_0.4": pt(strain_rate=0.4), "T_-4": pt(temperature_c=-4.0),
-                "T_-16": pt(temperature_c=-16.0), "nb_4_rb_0.9": pt(coordination=4.0, bond_ratio=0.9)}
+
+        def at(strain_rate=4.0, temperature_c=-10.0, **spec_kw):
+            return point(level, strain_rate=strain_rate, temperature_c=temperature_c, final_strain=fs, **spec_kw)
+
+        return {"rate_4": at(), "rate_0.4": at(strain_rate=0.4), "T_-4": at(temperature_c=-4.0),
+                "T_-16": at(temperature_c=-16.0), "nb_4_rb_0.9": at(coordination=4.0, bond_ratio=0.9)}
 
     def judge(self, results, level, samples=None):
         y = {k: r.yield_strength for k, r in results.items()}
@@ -402,12 +406,12 @@ class ConfinedTemperature(Case):
         ok = warm < 1.0 and cold > warm
         row = literature.find("brittle_confined_regime_separation_temperature", mode="confined").iloc[0]
         ours = ", ".join(f"{t:g} C: {v:.2f}" for t, v in g.items()) + " (gradient 20-30 % / 10-20 %)"
-        if ok:
-            gap = "-"
-        else:
-            gap = (f"gradient rising at -4 C (x{warm:.2f})" if warm >= 1.0 else "") + \
-                  ("; " if warm >= 1.0 and cold <= warm else "") + \
-                  (f"-16 C not above -4 C ({cold:.2f} vs {warm:.2f})" if cold <= warm else "")
+        gaps = []
+        if warm >= 1.0:
+            gaps.append(f"gradient rising at -4 C (x{warm:.2f})")
+        if cold <= warm:
+            gaps.append(f"-16 C not above -4 C ({cold:.2f} vs {warm:.2f})")
+        gap = "; ".join(gaps) or "-"
         return self.outcome(f"two regions split at {row.value:g} C [{literature.short_citation(row)}]", ours, gap,
                             ok, PAPER, gradient_ratio=g)
 
