@@ -147,3 +147,21 @@ def test_no_growth_in_tension():
     r0 = s.bond_arrays()["radius"][0]
     s.run(1000)
     assert s.bond_arrays()["radius"][0] == r0
+
+
+@pytest.mark.parametrize("x", [0.0, 1e-14, 1e-10, 1e-6, 3e-5, 9.99e-5, 1e-4, 1.01e-4, 1e-3, 0.5, 7.0])
+def test_one_step_relaxation_matches_the_closed_form(x):
+    # sigma = s_tr (1 + x)^(-1/2), x = 2 M C dt s_tr^2: the kernels' series below x = 1e-4 and the
+    # closed form above it, against a 40-digit reference, to the last bits of a double
+    from decimal import Decimal, getcontext
+
+    from snowdem import _core
+
+    getcontext().prec = 40
+    M, s_tr, dt = 9.3e9, 2.0e5, 1e-6
+    coef = x / (2.0 * M * dt * s_tr * s_tr)
+    got = _core.relax_stress(_core.IceParams(), "exact", M, coef, dt, s_tr, s_tr)
+    x_used = 2.0 * M * coef * dt * s_tr * s_tr  # x as the kernel rounds it
+    ref = float(Decimal(s_tr) / (Decimal(1) + Decimal(x_used)).sqrt())
+    assert got == pytest.approx(ref, rel=4e-16, abs=0.0)
+    assert abs(got) <= s_tr  # never overshoots: creep only relaxes
