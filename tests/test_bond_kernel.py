@@ -52,8 +52,10 @@ def _run(monkeypatch, kernel, threads=1, steps=600, **options):
 
 
 def _relax_x(state, case, temperature_c=-5.0, dt=4e-7):
-    """x = 2 M coef dt |s|^2 of each intact bond's normal component at the end of a run."""
-    sigma = np.abs(state["normal_stress"][state["intact"].astype(bool)])
+    """x = 2 M coef dt |s|^2 of each intact bond in tension (no pressure-melting factor) at the
+    end of a run, from its relaxed stress: an underestimate of the step's x by the step's own
+    small relaxation."""
+    sigma = state["normal_stress"][state["intact"].astype(bool)]
     sigma = sigma[sigma > 0]
     E = sd.ice.youngs_modulus(temperature_c)
     dtp = dt * case.get("time_scale", 1.0)
@@ -94,7 +96,7 @@ def test_vector_kernels_are_bit_identical_to_the_scalar_one(monkeypatch, kernel,
         assert ref_counts["healed"] > 0 and ref_counts["formed"] > 0
     if case == "creep":  # both branches of the creep update, side by side
         x = _relax_x(ref, CASES[case])
-        assert (x < 1e-4).any() and (x >= 1e-4).any(), (x.min(), x.max())
+        assert (x < 0.5e-4).any() and (x >= 1e-4).any(), (x.min(), x.max())
     assert counts == ref_counts
     _assert_identical(state, ref)
 

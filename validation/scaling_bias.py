@@ -63,12 +63,12 @@ def main():
                 continue
             fast = df[np.isclose(df["time_scale"], S)].set_index("spec_seed")["yield_strength"]
             diffs = (fast / real - 1.0).dropna()
+            st = summary(diffs)
             entry["scaled"].append({"effective_rate": eff, "time_scale": S,
-                                    "paired_difference": {int(k): float(v) for k, v in diffs.items()},
-                                    **{k: v for k, v in summary(diffs).items()}})
+                                    "paired_difference": {int(k): float(v) for k, v in diffs.items()}, **st})
             print(f"{rate:g} 1/s, S = {S:.3g} (effective {eff:g} 1/s): paired difference mean "
-                  f"{100 * diffs.mean():+.2f} %, sd {100 * diffs.std(ddof=1):.2f} %, range "
-                  f"{100 * diffs.min():+.2f} to {100 * diffs.max():+.2f} % over {diffs.size} samples", flush=True)
+                  f"{100 * st['mean']:+.2f} %, sd {100 * st['sd']:.2f} %, range {100 * st['min']:+.2f} to "
+                  f"{100 * st['max']:+.2f} % over {st['n']} samples", flush=True)
         out["rates"][f"{rate:g}"] = entry
         out["written"] = time.strftime("%Y-%m-%dT%H:%M:%S")
         os.makedirs(os.path.dirname(args.out), exist_ok=True)

@@ -43,7 +43,9 @@ inline double relax_vector(const BondLawParams& p, double M, double coef, double
   const double g2 = strain.squaredNorm();
   if (g2 == 0.0) return 0.0;
   const double g_tr = std::sqrt(g2);
-  const double r = relax_ratio(p.ice, p.integrator, M, coef, dtp, M * g_tr, M * strain_old.norm());
+  // the previous stress only matters to the explicit rule: no extra root on the hot path
+  const double s_old = exact_cubic_creep(p.ice, p.integrator) ? 0.0 : M * strain_old.norm();
+  const double r = relax_ratio(p.ice, p.integrator, M, coef, dtp, M * g_tr, s_old);
   const double g = g_tr * r;
   vp += g_tr - g;
   strain *= r;
@@ -128,9 +130,8 @@ void System::select_bond_kernel_() {
 // no bond dashpots, no aging. Anything else runs the scalar kernel.
 System::BondKernelFn System::active_bond_kernel_() const {
   const BondLawParams& p = bond_law_;
-  const bool covered = p.creep && p.rotation && !p.aging && p.damping_ratio == 0.0 &&
-                       p.integrator == CreepIntegrator::Exact && p.ice.creep_law == CreepLaw::Power &&
-                       p.ice.creep_exponent == 3.0;
+  const bool covered =
+      p.creep && p.rotation && !p.aging && p.damping_ratio == 0.0 && exact_cubic_creep(p.ice, p.integrator);
   return covered ? bond_kernel_fn_ : nullptr;
 }
 
