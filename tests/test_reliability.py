@@ -291,7 +291,11 @@ KILL_RUNNER = textwrap.dedent("""
     import sys, snowdem as sd
     if __name__ == "__main__":  # the sweep's process pool imports this file
         spec = sd.SampleSpec(density=408, radius=0.0100, height=0.0199, seed=3)
-        points = sd.sweep_points([spec], [4e-2, 3e-2, 2e-2, 1.5e-2, 1e-2, 8e-3, 6e-3, 5e-3, 4e-3, 3e-3], [-10.0],
+        # 30 short runs, so that four kill cycles leave the sweep unfinished with a wide margin
+        # (5-13 done at the fourth kill in 3 trials); with 10 the faster bond kernel once let it
+        # finish after the third kill
+        points = sd.sweep_points([spec], [4e-2, 3e-2, 2e-2, 1.5e-2, 1e-2, 8e-3, 6e-3, 5e-3, 4e-3, 3e-3],
+                                 [-10.0, -6.0, -14.0],
                                  final_strain=0.003, record_every=0.0005, time_scaling=30, snapshot_strains=(0.001,))
         sd.sweep(points=points, store=sys.argv[1], processes=2, progress=False)
 """)
@@ -317,7 +321,7 @@ def _files(store):
 
 
 def test_sweep_survives_random_sigkills(tmp_path):
-    """Ten runs in a 2-process sweep, killed (SIGKILL, with its workers) four times -- first at a
+    """Thirty runs in a 2-process sweep, killed (SIGKILL, with its workers) four times -- first at a
     random moment of the start (imports, sample generation), then each time at a random moment
     after one more run finished (mid-run or mid-write) -- then resumed: every run present exactly
     once, none re-run once finished, the store readable after every kill."""
@@ -356,7 +360,7 @@ def test_sweep_survives_random_sigkills(tmp_path):
     df = sd.load(str(store))
     print(f"survived {kills} SIGKILLs (finished runs at each kill: {at_kill}); {time.time() - t0:.0f} s")
     assert kills == 4, f"the sweep finished after {kills} kills"
-    assert len(df) == 10 and set(df.status) == {"done"} and df.key.is_unique
+    assert len(df) == 30 and set(df.status) == {"done"} and df.key.is_unique
     runs_now = sorted(f for f in os.listdir(store) if f.startswith("run-") and f.endswith(".h5"))
     assert runs_now == sorted(f"run-{k}.h5" for k in df.key)  # every run exactly once
     for f, m in finished.items():
