@@ -494,6 +494,7 @@ PYBIND11_MODULE(_core, m) {
       })
       .def("bond_arrays", [](const System& s) {
         const auto& B = s.bonds();
+        const auto& H = s.bond_history();
         const py::ssize_t nb = static_cast<py::ssize_t>(B.size());
         py::array_t<long long> pairs({nb, static_cast<py::ssize_t>(2)});
         py::array_t<double> radius(nb), length(nb), sn(nb), ts(nb), tt(nb), sb(nb), age(nb), broken_at(nb);
@@ -512,12 +513,12 @@ PYBIND11_MODULE(_core, m) {
           tt.mutable_data()[k] = c;
           sb.mutable_data()[k] = d;
           age.mutable_data()[k] = B[k].age;
-          broken_at.mutable_data()[k] = B[k].broken_at;
+          broken_at.mutable_data()[k] = H[k].broken_at;
           intact.mutable_data()[k] = B[k].intact;
-          failure.mutable_data()[k] = B[k].failure;
+          failure.mutable_data()[k] = H[k].failure;
           vpn.mutable_data()[k] = B[k].vp_n;
           en.mutable_data()[k] = B[k].eps_n;
-          formed.mutable_data()[k] = B[k].formed_at;
+          formed.mutable_data()[k] = H[k].formed_at;
         }
         py::dict d;
         d["pairs"] = pairs; d["radius"] = radius; d["length"] = length;

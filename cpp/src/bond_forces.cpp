@@ -67,17 +67,17 @@ inline BondFailure failure_mode(const BondLawParams& p, const Bond& b, double sm
 
 // A bond breaks: its elastic energy is dissipated, the fracture surface touches at zero force
 // and the sintered overlap becomes permanent. Returns the dissipated energy (J).
-inline double break_bond(const BondLawParams& p, Bond& b, BondFailure mode, double sn, const Vec3& ts, double tt,
+inline double break_bond(const BondLawParams& p, Bond& b, BondHistory& h, BondFailure mode, double sn, const Vec3& ts, double tt,
                          double sbn, double rb, double L0, double overlap, double when) {
   const double E = p.E, G = p.G;
   const double A = bond_area(rb), I = bond_inertia(rb), J = bond_polar(rb);
   const double e = 0.5 * (sn * sn / E * A * L0 + ts.squaredNorm() / G * A * L0 + tt * tt / G * J * L0 / (rb * rb) +
                           sbn * sbn / E * I * L0 / (rb * rb));
   b.intact = 0;
-  b.failure = static_cast<std::int32_t>(mode);
-  b.broken_at = when;
-  b.contact = ContactHistory();
-  b.contact.offset = std::max(0.0, overlap);
+  h.failure = static_cast<std::int32_t>(mode);
+  h.broken_at = when;
+  h.contact = ContactHistory();
+  h.contact.offset = std::max(0.0, overlap);
   return e;
 }
 
@@ -157,6 +157,7 @@ void System::bond_forces_() {
     bond_mode_.resize(nb);
     Bond& b0 = bonds_[0];
     static_assert(sizeof(Bond) % sizeof(double) == 0, "bond fields are addressed with a stride in doubles");
+    static_assert(sizeof(Bond) == 152, "the hot bond record: pair, flag, 16 state doubles, strength");
     a.stride_d = sizeof(Bond) / sizeof(double);
     a.stride_u = sizeof(Bond) / sizeof(std::uint32_t);
     a.bi = &b0.i; a.bj = &b0.j; a.intact = &b0.intact;
@@ -199,7 +200,7 @@ void System::bond_forces_() {
           const double sn = E * b.eps_n, tt = G * b.gam_t;
           const Vec3 ts = G * b.gam_s, sb = E * b.gam_b;
           const double dist = (st_.pos[b.j] - st_.pos[b.i]).norm();
-          acc.fracture += break_bond(p, b, static_cast<BondFailure>(bond_mode_[k]), sn, ts, tt, sb.norm(), rb,
+          acc.fracture += break_bond(p, b, bond_history_[k], static_cast<BondFailure>(bond_mode_[k]), sn, ts, tt, sb.norm(), rb,
                                      b.length, st_.radius[b.i] + st_.radius[b.j] - dist, physical_time_ + dtp);
           bond_F_[k].setZero(); bond_Ti_[k].setZero(); bond_Tj_[k].setZero();
           continue;
@@ -213,9 +214,10 @@ void System::bond_forces_() {
       const double ri = st_.radius[i], rj = st_.radius[j];
       if (!b.intact) {
         // collision contact of a broken pair
+        BondHistory& hist = bond_history_[k];
         ContactKinematics kin;
         kin.overlap = ri + rj - dist;
-        if (kin.overlap - b.contact.offset <= 0.0 && !(b.contact.flags & ContactHistory::kTouching)) {
+        if (kin.overlap - hist.contact.offset <= 0.0 && !(hist.contact.flags & ContactHistory::kTouching)) {
           bond_F_[k].setZero(); bond_Ti_[k].setZero(); bond_Tj_[k].setZero();
           continue;
         }
@@ -225,15 +227,15 @@ void System::bond_forces_() {
         kin.R_eff = ri * rj / (ri + rj);
         kin.m_eff = st_.mass[i] * st_.mass[j] / (st_.mass[i] + st_.mass[j]);
         Vec3 F;
-        if (contact_force<L>(pair_law_, kin, dt, b.contact, F, acc.contact)) {
+        if (contact_force<L>(pair_law_, kin, dt, hist.contact, F, acc.contact)) {
           const Vec3 nxF = n.cross(F);
           bond_F_[k] = F; bond_Ti_[k] = li * nxF; bond_Tj_[k] = lj * nxF;
-          if (p.heal && dt > 0.0 && b.contact.age >= p.formation_time) {
+          if (p.heal && dt > 0.0 && hist.contact.age >= p.formation_time) {
             // the fracture surfaces stayed in contact long enough to sinter again: a new
             // neck, carrying the contact force so that nothing jumps
             const double cap = b.cap_radius;
-            const double d_eff = std::max(0.0, kin.overlap - b.contact.offset);
-            double rb = std::max(std::sqrt(kin.R_eff * d_eff), cap * neck_ratio(p.ice, b.contact.age, p.temperature));
+            const double d_eff = std::max(0.0, kin.overlap - hist.contact.offset);
+            double rb = std::max(std::sqrt(kin.R_eff * d_eff), cap * neck_ratio(p.ice, hist.contact.age, p.temperature));
             rb = std::min(std::max(rb, cap * p.formation_radius_ratio), p.max_radius_ratio * cap);
             const double A = bond_area(rb);
             b.radius = rb;
@@ -245,11 +247,11 @@ void System::bond_forces_() {
             b.gam_b.setZero();
             b.vp_s = 0.0; b.vp_t = 0.0; b.vp_b = 0.0;
             b.age = 0.0;
-            b.formed_at = physical_time_ + dtp;
             b.intact = 1;
-            b.failure = 0;
             b.strength_factor = p.formation_strength_factor;
-            b.contact = ContactHistory();
+            hist.formed_at = physical_time_ + dtp;
+            hist.failure = 0;
+            hist.contact = ContactHistory();
             ++acc.healed;
           }
         } else {
@@ -376,7 +378,7 @@ void System::bond_forces_() {
         }
         const BondFailure mode = failure_mode(p, b, smax, smin, tau2);
         if (mode != BondFailure::None) {
-          acc.fracture += break_bond(p, b, mode, sn, ts, tt, sb.norm(), rb, L0, ri + rj - dist, physical_time_ + dtp);
+          acc.fracture += break_bond(p, b, bond_history_[k], mode, sn, ts, tt, sb.norm(), rb, L0, ri + rj - dist, physical_time_ + dtp);
           F.setZero(); Ti.setZero(); Tj.setZero();
         }
       }

@@ -17,7 +17,8 @@ namespace snowdem {
 namespace {
 
 constexpr std::uint64_t kMagic = 0x534E4F5744454D31ULL;  // "SNOWDEM1"
-constexpr std::uint32_t kStateVersion = 2;  // 2: a checksum closes the state
+// 2: a checksum closes the state; 3: bonds split into Bond and BondHistory
+constexpr std::uint32_t kStateVersion = 3;
 
 // 64-bit FNV-1a over the state bytes: any damaged or truncated state is refused before it is
 // parsed (a flipped bit in an energy term was otherwise read back as inf: found by fuzzing).
@@ -86,6 +87,7 @@ std::string System::save_state() const {
   w.vec(nl_.pi); w.vec(nl_.pj); w.vec(nl_.first); w.vec(nl_.as_second.first); w.vec(nl_.as_second.items);
   w.vec(nl_.hist); w.vec(nl_.ref_pos); w.pod<std::uint64_t>(nl_.builds);
   w.vec(bonds_);
+  w.vec(bond_history_);
   w.pod<std::uint64_t>(walls_.size());
   for (const Wall& wl : walls_) {
     w.pod(wl.kind); w.str(wl.name); w.pod(wl.point); w.pod(wl.normal); w.pod(wl.radius); w.pod(wl.velocity);
@@ -158,7 +160,9 @@ void System::load_state_(const std::string& full) {
   r.vec(nl.hist); r.vec(nl.ref_pos); r.pod(builds);
   nl.builds = builds;
   std::vector<Bond> bonds;
+  std::vector<BondHistory> bond_history;
   r.vec(bonds);
+  r.vec(bond_history);
   std::uint64_t nw = 0;
   r.pod(nw);
   std::vector<Wall> walls(nw);
@@ -191,6 +195,7 @@ void System::load_state_(const std::string& full) {
   for (std::uint32_t k : nl.as_second.items) check(k < np, "pair reverse index");
   for (const Bond& b : bonds)
     check(b.i < n && b.j < n && b.i != b.j, "bond grain indices");
+  check(bond_history.size() == bonds.size(), "bond histories");
   for (const Wall& wl : walls) {
     check(wl.kind == WallKind::Plane || wl.kind == WallKind::Cylinder, "wall kind");
     check(wl.hist.size() == n, "wall contact histories");
@@ -201,6 +206,7 @@ void System::load_state_(const std::string& full) {
   st_ = std::move(st);
   nl_ = std::move(nl);
   bonds_ = std::move(bonds);
+  bond_history_ = std::move(bond_history);
   walls_ = std::move(walls);
   rebuild_bond_topology_();
   pair_F_.assign(nl_.size(), Vec3::Zero());

@@ -229,9 +229,11 @@ void System::form_bonds_() {
     b.eps_n = sn / E;
     b.vp_n = -b.eps_n;  // geometric strain is zero at L = dist: all of it elastic
     b.gam_s = (F - F.dot(n) * n) / (A * G);
-    b.formed_at = physical_time_;
     b.strength_factor = cfg_.bond_formation_strength_factor;
     bonds_.push_back(b);
+    BondHistory hb;
+    hb.formed_at = physical_time_;
+    bond_history_.push_back(hb);
     ++added;
   }
   if (added > 0) {
@@ -268,8 +270,10 @@ double System::stored_contacts() const {
       e += contact_stored_energy(w.law, kin, h);
     }
   }
-  for (const Bond& b : bonds_) {
-    if (b.intact || !(b.contact.flags & ContactHistory::kTouching)) continue;
+  for (std::size_t k = 0; k < bonds_.size(); ++k) {
+    const Bond& b = bonds_[k];
+    const ContactHistory& h = bond_history_[k].contact;
+    if (b.intact || !(h.flags & ContactHistory::kTouching)) continue;
     ContactKinematics kin;
     const Vec3 dx = st_.pos[b.j] - st_.pos[b.i];
     const double dist = dx.norm();
@@ -277,7 +281,7 @@ double System::stored_contacts() const {
     kin.n = dx / dist;
     kin.R_eff = st_.radius[b.i] * st_.radius[b.j] / (st_.radius[b.i] + st_.radius[b.j]);
     kin.m_eff = st_.mass[b.i] * st_.mass[b.j] / (st_.mass[b.i] + st_.mass[b.j]);
-    e += contact_stored_energy(pair_law_, kin, b.contact);
+    e += contact_stored_energy(pair_law_, kin, h);
   }
   return e;
 }

@@ -204,6 +204,7 @@ System::System(const Sample& sample, const SystemConfig& config) : cfg_(config) 
 
   // bonds
   bonds_.reserve(sample.bonds.size());
+  bond_history_.reserve(sample.bonds.size());
   {
     std::map<std::pair<std::uint32_t, std::uint32_t>, std::size_t> seen;
     for (std::size_t b = 0; b < sample.bonds.size(); ++b) {
@@ -221,6 +222,7 @@ System::System(const Sample& sample, const SystemConfig& config) : cfg_(config) 
       if (!(bd.length > 0.0))
         throw std::invalid_argument("bonds[" + std::to_string(b) + "] joins two grains at the same position");
       bonds_.push_back(bd);
+      bond_history_.emplace_back();
     }
   }
   rebuild_bond_topology_();
@@ -856,7 +858,7 @@ std::size_t System::memory_bytes() const {
                   bytes(st_.radius) + bytes(st_.mass) + bytes(st_.inv_mass) + bytes(st_.inertia) +
                   bytes(st_.inv_inertia);
   b += bytes(nl_.pi) + bytes(nl_.pj) + bytes(nl_.first) + bytes(nl_.as_second) + bytes(nl_.hist) + bytes(nl_.ref_pos);
-  b += bytes(bonds_) + bytes(bond_first_) + bytes(bond_second_) + bytes(bond_exclusion_);
+  b += bytes(bonds_) + bytes(bond_history_) + bytes(bond_first_) + bytes(bond_second_) + bytes(bond_exclusion_);
   b += bytes(pair_F_) + bytes(pair_Ti_) + bytes(pair_Tj_) + bytes(bond_F_) + bytes(bond_Ti_) + bytes(bond_Tj_);
   b += bytes(bond_mode_);
   for (const Wall& w : walls_) b += bytes(w.hist) + bytes(w.candidates);
@@ -886,8 +888,8 @@ long System::contact_count() const {
   long c = 0;
   for (const ContactHistory& h : nl_.hist)
     if ((h.flags & ContactHistory::kTouching) && !(h.flags & ContactHistory::kBonded)) ++c;
-  for (const Bond& b : bonds_)
-    if (!b.intact && (b.contact.flags & ContactHistory::kTouching)) ++c;
+  for (std::size_t k = 0; k < bonds_.size(); ++k)
+    if (!bonds_[k].intact && (bond_history_[k].contact.flags & ContactHistory::kTouching)) ++c;
   return c;
 }
 

@@ -29,8 +29,16 @@ namespace snowdem {
 enum class BondFailure : std::int32_t { None = 0, Tension = 1, Shear = 2, Compression = 3 };
 enum class CreepIntegrator : int { Exact = 0, Implicit = 1, Explicit = 2 };
 
+// A bond's state is kept in two records, split by how often the step touches them (issue 8):
+// Bond holds what the bond kernel reads and writes every step -- the pair, whether it is
+// intact, the 16 doubles of its mechanical state and its strength -- 152 bytes, contiguous;
+// BondHistory (same index) holds what only formation, fracture and broken pairs use. Before
+// the split one 232-byte record streamed through the caches whole every step.
 struct Bond {
   std::uint32_t i = 0, j = 0;
+  std::int32_t intact = 1;
+  std::int32_t unused = 0;   // padding: the state starts on an 8-byte boundary
+  // mechanical state: 16 consecutive doubles in this order (the vectorised kernel relies on it)
   double radius = 0.0;       // neck radius r_b (m), evolves by eq. 16
   double length = 0.0;       // L_b (m): centre distance when the bond formed
   double cap_radius = 0.0;   // R_ij of eq. 16: the smaller grain radius (m)
@@ -46,11 +54,16 @@ struct Bond {
   double vp_t = 0.0;
   double vp_b = 0.0;
   double age = 0.0;          // physical time since formation (s)
+  double strength_factor = 1.0; // strength relative to the ice strengths (new, weak necks)
+};
+
+// The rest of a bond's record: when it formed and broke, how, and the collision state of the
+// pair once broken.
+struct BondHistory {
   double formed_at = 0.0;    // physical time of formation (s); 0 for initial bonds
   double broken_at = -1.0;   // physical time of fracture (s), -1 while intact
   std::int32_t failure = 0;  // BondFailure
-  std::int32_t intact = 1;
-  double strength_factor = 1.0; // strength relative to the ice strengths (new, weak necks)
+  std::int32_t unused = 0;
   ContactHistory contact;    // collision state of the pair once broken
 };
 

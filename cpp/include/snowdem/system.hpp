@@ -143,6 +143,7 @@ class System {
   const ParticleState& state() const { return st_; }
   std::vector<Bond>& bonds() { return bonds_; }
   const std::vector<Bond>& bonds() const { return bonds_; }
+  const std::vector<BondHistory>& bond_history() const { return bond_history_; }
   const NeighborList& neighbors() const { return nl_; }
   const SystemConfig& config() const { return cfg_; }
   const Physics& physics() const { return cfg_.physics; }
@@ -211,6 +212,7 @@ class System {
   ParticleState st_;
   NeighborList nl_;
   std::vector<Bond> bonds_;
+  std::vector<BondHistory> bond_history_;  // bond_history_[k] belongs to bonds_[k]
   Csr bond_first_, bond_second_, bond_exclusion_;  // bond incidence and exclusion rows
   std::vector<Wall> walls_;
   ContactLawParams pair_law_;
