@@ -356,12 +356,92 @@ class SecondBrittleness(Case):
                   "bonding (N_b 4.0, 0.9 / 3.0, 0.5)": y["nb_4_rb_0.9"] / y["rate_4"]}
         off = {k: v for k, v in ratios.items() if not (1 / self.limit <= v <= self.limit)}
         row = literature.find("second_kind_brittleness_rate", mode="unconfined").iloc[0]
-        ours = ("; ".join(f"{k}: {_kpa(v)}" for k, v in y.items()) + " | ratios " +
+        ours = ("; ".join(f"{k}: {_kpa(v)}" for k, v in y.items()) + "; ratios " +
                 ", ".join(f"{k} {v:.2f}" for k, v in ratios.items()))
         gap = "-" if not off else "; ".join(f"{k} x{v:.2f}" for k, v in off.items())
         return self.outcome(f"strength hardly changes above {row.value:g} 1/s [{literature.short_citation(row)}, "
                             f"its ref. 18]", ours, gap, not off, PAPER, yields=y, ratios=ratios)
 
+
+class SecondBrittlenessTransition(Case):
+    name = "second_brittleness_transition"
+    figure = "Figs. 14-15"
+    finding = ("at -7 to -8 C the second kind of brittleness sets in at about 5e-2 1/s: above that rate the "
+               "strength hardly changes, below it the strength rises as the rate falls (Fig. 14)")
+    tolerance = ("ordering at -7.5 C (the middle of the stated -7 to -8 C), mean yields at 4, 0.4, 4e-2 and "
+                 "4e-3 1/s: the decade below the transition (4e-2 -> 4e-3) raises the yield, and by more than "
+                 "either decade above it (4 -> 0.4, 0.4 -> 4e-2) changes it; a choice that places the transition "
+                 "within a decade of 5e-2 1/s without asking for a magnitude. Quick level: the mean of the same 4 "
+                 "samples at every rate (their peaks differ by up to a factor 2 between samples, so only a "
+                 "paired comparison is meaningful); full level: one sample")
+    rates = (4.0, 0.4, 4e-2, 4e-3)
+    temperature_c = -7.5
+    in_default_tests = True
+    known_deviation = ("quick level, mean of 4 samples: 96.5, 91.1, 88.4, 82.6 kPa at 4, 0.4, 4e-2, 4e-3 1/s -- flat "
+                       "above 5e-2 1/s as found (x0.94, x0.97 per decade), but from 4e-2 to 4e-3 1/s the yield "
+                       "keeps falling (x0.93; sample by sample x0.85, 1.02, 0.93, 0.99) instead of rising: no transition at "
+                       "5e-2 1/s. The model's brittle "
+                       "strength rises with falling rate only in the transition (yield_vs_rate: maximum at "
+                       "4e-4 1/s at -10 C), a decade or more below the paper's 5e-2 1/s")
+
+    @staticmethod
+    def seeds(level):
+        return (1, 2, 3, 4) if level == "quick" else (1,)
+
+    def points(self, level):
+        fs = 0.03 if level == "quick" else 0.1
+        return {f"rate_{r:g}_seed_{seed}": point(level, strain_rate=r, temperature_c=self.temperature_c,
+                                                  final_strain=fs, seed=seed)
+                for r in self.rates for seed in self.seeds(level)}
+
+    def plot(self, results):
+        from .. import literature as lit
+        from ..plot import plot_yield_vs_rate
+
+        fig = plot_yield_vs_rate(list(results.values()))
+        ax = fig.axes[0]
+        y = self.mean_yields(results)
+        ax.semilogx(list(y), [v / 1e3 for v in y.values()], "k-", lw=1, label="mean over the samples")
+        row = lit.find("second_kind_brittleness_rate", mode="unconfined").iloc[0]
+        ax.axvline(row.value, color="0.5", ls="--", lw=1, label=f"second brittleness from {row.value:g} 1/s (paper)")
+        ax.set_title(f"{self.name}: {self.temperature_c:g} C", fontsize=9)
+        ax.legend(fontsize=8)
+        return fig
+
+    def mean_yields(self, results):
+        """Mean yield per rate over the samples (Pa), keyed by rate."""
+        out = {}
+        for r in self.rates:
+            ys = [res.yield_strength for k, res in results.items() if k.startswith(f"rate_{r:g}_seed_")]
+            out[r] = float(np.mean(ys))
+        return out
+
+    def decade_changes(self, yields):
+        """log10 of the yield ratio over each decade of falling rate: (4 -> 0.4, 0.4 -> 4e-2, 4e-2 -> 4e-3)."""
+        y = [yields[r] for r in self.rates]
+        return [float(np.log10(b / a)) for a, b in zip(y[:-1], y[1:])]
+
+    def judge(self, results, level, samples=None):
+        y = self.mean_yields(results)
+        above1, above2, below = self.decade_changes(y)
+        ok = below > 0.0 and below > abs(above1) and below > abs(above2)
+        row = literature.find("second_kind_brittleness_rate", mode="unconfined").iloc[0]
+        n = len(self.seeds(level))
+        ours = (", ".join(f"{r:g} 1/s: {_kpa(v)}" for r, v in y.items()) + (f" (mean of {n})" if n > 1 else "") +
+                f"; x{10 ** above1:.2f}, x{10 ** above2:.2f} over the decades above, x{10 ** below:.2f} below")
+        gaps = []
+        if below <= 0.0:
+            gaps.append(f"the yield falls from 4e-2 to 4e-3 1/s (x{10 ** below:.2f})")
+        elif below <= max(abs(above1), abs(above2)):
+            gaps.append(f"the decade below changes the yield less (x{10 ** below:.2f}) than one above "
+                        f"(x{10 ** above1:.2f}, x{10 ** above2:.2f})")
+        return self.outcome(f"transition at ~{row.value:g} 1/s, -7 to -8 C [{literature.short_citation(row)}, "
+                            f"its ref. 18]", ours, "; ".join(gaps) or "-", ok, PAPER,
+                            yields={f"{r:g}": v for r, v in y.items()},
+                            decade_log10_changes=[above1, above2, below],
+                            ratio_below_by_sample=[results[f"rate_{4e-3:g}_seed_{k}"].yield_strength /
+                                                   results[f"rate_{4e-2:g}_seed_{k}"].yield_strength
+                                                   for k in self.seeds(level)])
 
 class ConfinedTemperature(Case):
     name = "confined_temperature"
@@ -418,13 +498,11 @@ class ConfinedTemperature(Case):
 
 CASES = {c.name: c for c in (BrittleSawtooth(), BrittleOnsetAtLowDensity(), TransitionalSoftening(),
                              DuctilePlateau(), YieldVersusRate(), BondingStrength(), ConfinedDensity(),
-                             ConfinedThresholdDensity(), SecondBrittleness(), ConfinedTemperature())}
+                             ConfinedThresholdDensity(), SecondBrittleness(), SecondBrittlenessTransition(),
+                             ConfinedTemperature())}
 
 #: findings of the paper that no case checks yet (listed in the report, so nobody mistakes silence for a pass)
 NOT_CHECKED = [
     ("Fig. 14 magnitudes", "yield strengths within the measured spread: no traceable measured strengths at the "
                            "paper's densities, temperatures and rates (validation/data/README.md)"),
-    ("transition rate of the second brittleness", "the rate of ~5e-2 1/s at -7 to -8 C at which the strength "
-                                                  "stops changing (ref. 18 via the paper): second_brittleness "
-                                                  "checks only that it is flat above"),
 ]
