@@ -80,6 +80,27 @@ inline void scatter3(double* base, const long long* off, const V3& v, const bool
   }
 }
 
+// The W vectors' lanes x0 y0 z0 x1 y1 z1 ... stored as 3 W consecutive doubles (the (nb, 3)
+// rows of W consecutive bonds): each of the three output vectors is two two-input shuffles,
+// x with y, then z, instead of 3 W lane-by-lane stores.
+#if SNOWDEM_SIMD_W == 2
+#define SNOWDEM_XY {{0, 2}, {0, 1}, {3, 0}}
+#define SNOWDEM_XYZ {{0, 1}, {2, 1}, {0, 3}}
+#elif SNOWDEM_SIMD_W == 4
+#define SNOWDEM_XY {{0, 4, 0, 1}, {5, 0, 2, 6}, {0, 3, 7, 0}}
+#define SNOWDEM_XYZ {{0, 1, 4, 3}, {0, 5, 2, 3}, {6, 1, 2, 7}}
+#elif SNOWDEM_SIMD_W == 8
+#define SNOWDEM_XY {{0, 8, 0, 1, 9, 0, 2, 10}, {0, 3, 11, 0, 4, 12, 0, 5}, {13, 0, 6, 14, 0, 7, 15, 0}}
+#define SNOWDEM_XYZ {{0, 1, 8, 3, 4, 9, 6, 7}, {10, 1, 2, 11, 4, 5, 12, 7}, {0, 13, 2, 3, 14, 5, 6, 15}}
+#endif
+inline void store_rows3(double* dst, const V3& v) {
+  static const Mask xy[3] = SNOWDEM_XY, xyz[3] = SNOWDEM_XYZ;
+  for (int m = 0; m < 3; ++m) {
+    const V o = __builtin_shuffle(__builtin_shuffle(v.x, v.y, xy[m]), v.z, xyz[m]);
+    __builtin_memcpy(dst + m * W, &o, sizeof(V));
+  }
+}
+
 // W x W transpose in registers: log2(W) rounds of a perfect shuffle of the rows (each round
 // rotates the bits of (row, column) by one; after log2(W) rounds row and column have swapped).
 #if SNOWDEM_SIMD_W == 2
@@ -205,8 +226,9 @@ double SNOWDEM_SIMD_NAME(const BondKernelArgs& a, std::size_t begin, std::size_t
     const V3 vi = gather3(a.vel, gi), vj = gather3(a.vel, gj);
     const V3 wi = gather3(a.angvel, gi), wj = gather3(a.angvel, gj);
     const V ri = gather(a.grain_radius, si), rj = gather(a.grain_radius, sj);
+    const bool whole = b0 + W <= end;  // W consecutive bonds
 #ifdef SNOWDEM_SIMD_TILES
-    const bool full = b0 + W <= end;
+    const bool full = whole;
 #else
     const bool full = false;  // AVX2: lane-by-lane loads measured 8 % faster than 4 x 4 tiles
 #endif
@@ -327,11 +349,17 @@ double SNOWDEM_SIMD_NAME(const BondKernelArgs& a, std::size_t begin, std::size_t
       for (int l = 0; l < W; ++l) all_live &= live[l];
       store_state(a.state, kd, full && all_live, live, f1);  // whole rows only if every lane is intact
     }
-    long long k3[W];
-    for (int l = 0; l < W; ++l) k3[l] = 3 * kk[l];
-    scatter3(a.F, k3, F, live);
-    scatter3(a.Ti, k3, Ti, live);
-    scatter3(a.Tj, k3, Tj, live);
+    if (whole) {  // whole rows; a lane broken before this step gets its rows from the caller's contact code
+      store_rows3(a.F + 3 * b0, F);
+      store_rows3(a.Ti + 3 * b0, Ti);
+      store_rows3(a.Tj + 3 * b0, Tj);
+    } else {
+      long long k3[W];
+      for (int l = 0; l < W; ++l) k3[l] = 3 * kk[l];
+      scatter3(a.F, k3, F, live);
+      scatter3(a.Ti, k3, Ti, live);
+      scatter3(a.Tj, k3, Tj, live);
+    }
     for (int l = 0; l < W; ++l)
       if (live[l] && b0 + l < end) creep += w[l];  // in bond order, each bond once
     for (int l = 0; l < W; ++l) a.mode[kk[l]] = live[l] ? static_cast<std::uint8_t>(mode[l]) : kBrokenBond;
