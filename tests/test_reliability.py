@@ -430,6 +430,8 @@ def test_checkpoint_restores_every_piece_of_state():
     state, lstate = s.save_state(), loader.save_state()
     snap = _everything(s, loader)
     assert snap["contacts"] > 0 and snap["bond_counts"]["intact"] > 0
+    # a broken bond whose surfaces touch: its contact history (BondHistory) is part of the state
+    assert snap["bond_counts"]["broken"] > 0 and snap["bond_counts"]["healed"] > 0
     assert np.any(snap["bond_viscoplastic_normal_strain"] != 0), "creep strains are part of the state"
     loader.advance_to_strain(0.012)
     reference = _everything(s, loader)
