@@ -94,3 +94,22 @@ def test_oblique_frictional_impact_creates_no_energy(law, time_scale, theta):
     assert s.velocities[0, 2] > 0  # it rebounded
     assert abs(s.energy_balance() - b0) < 0.015 * k0
     assert s.total_energy() <= k0 * (1 + 1e-9)  # friction never gives energy back
+
+
+@pytest.mark.parametrize("omega_dt", [1e-6, 2e-2])
+def test_free_spin_orientation_follows_the_scheme_exactly(omega_dt):
+    # the first-order update q += dt/2 (0, w) q, renormalised, turns a grain by 2 atan(|w| dt / 2)
+    # per step about w. A slow spin takes the renormalisation's series (|e| < 1e-6), a fast one the
+    # root; both must give that angle to round-off and keep |q| = 1.
+    s = sd.System(sd.Sample(np.zeros((1, 3)), np.array([2.5e-3])), gravity=(0, 0, 0), threads=1)
+    axis = np.array([1.0, 2.0, 2.0]) / 3.0
+    dt = s.dt
+    w = omega_dt / dt
+    s.angular_velocities[0] = w * axis
+    steps = 2000
+    s.run(steps)
+    q = s.orientations[0]
+    angle = steps * 2.0 * np.arctan(0.5 * omega_dt)
+    expected = np.concatenate([[np.cos(angle / 2)], np.sin(angle / 2) * axis])
+    assert abs(np.linalg.norm(q) - 1.0) < 1e-14
+    assert np.allclose(q, expected, rtol=0, atol=1e-12), (q, expected)

@@ -706,7 +706,11 @@ SNOWDEM_CLONES void advance_orientations(double* __restrict quat, const double* 
     const double a1 = q1 + wx * q0 + wy * q3 - wz * q2;
     const double a2 = q2 - wx * q3 + wy * q0 + wz * q1;
     const double a3 = q3 + wx * q2 - wy * q1 + wz * q0;
-    const double inv = 1.0 / std::sqrt(a0 * a0 + a1 * a1 + a2 * a2 + a3 * a3);
+    // |a|^2 = 1 + e with e ~ |w dt / 2|^2 (a unit q plus an orthogonal increment): below
+    // |e| = 1e-6 the series of (1 + e)^(-1/2) to e^2 is exact to round-off (next term
+    // 5/16 |e|^3 <= 3e-19), and spares the root and the division
+    const double e = (a0 * a0 + a1 * a1 + a2 * a2 + a3 * a3) - 1.0;
+    const double inv = std::fabs(e) < 1e-6 ? 1.0 - e * (0.5 - 0.375 * e) : 1.0 / std::sqrt(1.0 + e);
     q[0] = a0 * inv;
     q[1] = a1 * inv;
     q[2] = a2 * inv;
