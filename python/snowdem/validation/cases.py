@@ -144,9 +144,13 @@ class TransitionalSoftening(Case):
     temperatures = (-4.0, -10.0, -16.0)
     known_deviation = ("quick level, calibrated neck creep (F = 1000, docs/physics.md): no collapse at 4e-4 1/s "
                        "but no softening either -- the stress is still at 96-99 % of its peak (95-135 kPa) at 8 % "
-                       "strain (-4 and -10 C ductile, -16 C with small drops); with bulk-ice creep (F = 1) all "
-                       "three collapsed to 0-8 kPa after an 80-86 kPa peak. 8 % strain may be too short to see "
-                       "the paper's softening (its Fig. 8 softens from about 5 % to 20 %)")
+                       "strain (-4 and -10 C ductile, -16 C with small drops); to 15 % the quick sample keeps "
+                       "hardening (145, 161 kPa at -4, -10 C), and so does the full level (paper sample, -4 C: "
+                       "40 kPa at 2 %, 120 kPa at 15 %). Likely cause, measured "
+                       "(validation/transitional_diagnosis.py): neck growth by pressure sintering (eq. 16), which "
+                       "follows the F-enhanced creep -- with growth off the quick sample peaks at 0.3-1.6 % and "
+                       "softens without collapse to 81-86 % of the peak at 15 % at all three temperatures. With "
+                       "bulk-ice creep (F = 1) all three collapsed to 0-8 kPa after an 80-86 kPa peak")
 
     def points(self, level):
         fs = 0.08 if level == "quick" else 0.15
