@@ -121,12 +121,14 @@ def test_constant_load_creeps_at_the_law_rate():
     assert rate == pytest.approx(sd.ice.neck_creep_rate(sigma, temperature_c), rel=0.02)
 
 
-def test_neck_growth_under_compression_follows_eq16():
+@pytest.mark.parametrize("factor", [1.0, 0.25])
+def test_neck_growth_under_compression_follows_eq16(factor):
     # held grains pushed together: the compressive stress relaxes by creep, and the creep
-    # shortening L * d(eps_vp) flattens the neck: r_b^2 = R^2 - (sqrt(R^2 - r_b0^2) - L dvp)^2.
+    # shortening L * d(eps_vp) flattens the neck: r_b^2 = R^2 - (sqrt(R^2 - r_b0^2) - f L dvp)^2,
+    # f = sintering_growth_factor (1: all of the shortening)
     temperature_c, strain = -4.0, -6e-4
     phys = dict(NO_GROWTH, sintering_growth=True)
-    s = _held_pair(strain, temperature_c, physics=phys)
+    s = _held_pair(strain, temperature_c, physics=phys, sintering_growth_factor=factor)
     E = sd.ice.youngs_modulus(temperature_c)
     s.time_scale = 2e4
     r0 = s.bond_arrays()["radius"][0]
@@ -134,12 +136,21 @@ def test_neck_growth_under_compression_follows_eq16():
         s.run(200)
         b = s.bond_arrays()
         dvp = b["viscoplastic_normal_strain"][0]
-        expected = math.sqrt(R ** 2 - (math.sqrt(R ** 2 - r0 ** 2) + L * dvp) ** 2)
+        expected = math.sqrt(R ** 2 - (math.sqrt(R ** 2 - r0 ** 2) + factor * L * dvp) ** 2)
         assert b["radius"][0] == pytest.approx(expected, rel=1e-9)
-    assert b["radius"][0] > 1.002 * r0
+    assert b["radius"][0] > (1 + 0.002 * factor) * r0
     # stress follows the Maxwell law regardless of the area change (stress is per area)
     C = sd.ice.neck_creep_rate(1.0, temperature_c)
     assert b["normal_stress"][0] == pytest.approx(_maxwell(E * strain, E, C, s.physical_time), rel=0.01)
+
+
+def test_growth_factor_zero_is_no_growth():
+    s = _held_pair(-6e-4, -4.0, physics=dict(NO_GROWTH, sintering_growth=True), time_scale=2e4,
+                   sintering_growth_factor=0.0)
+    r0 = s.bond_arrays()["radius"][0]
+    s.run(1000)
+    assert s.bond_arrays()["viscoplastic_normal_strain"][0] < 0  # it crept
+    assert s.bond_arrays()["radius"][0] == r0
 
 
 def test_no_growth_in_tension():

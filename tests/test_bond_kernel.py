@@ -73,6 +73,7 @@ def _assert_identical(a, b):
 # break (tension, shear, compression) and their pairs then collide as contacts
 CASES = {
     "creep": dict(time_scale=1e5),
+    "creep_growth_factor": dict(time_scale=1e5, sintering_growth_factor=0.3),
     "fracture_nominal": dict(tensile_strength=2e4, compressive_strength=2e5, time_scale=1e3),
     "fracture_peripheral": dict(tensile_strength=2e4, compressive_strength=2e5, fracture_criterion="peripheral",
                                 contact_law="hertz"),
@@ -90,7 +91,7 @@ def test_vector_kernels_are_bit_identical_to_the_scalar_one(monkeypatch, kernel,
         pytest.skip(f"this CPU runs {name}, not {kernel}")
     ref_name, ref_counts, ref = _run(monkeypatch, "scalar", **dict(CASES[case]))
     assert ref_name == "scalar"
-    if case != "creep":
+    if not case.startswith("creep"):
         assert ref_counts["broken"] > 10  # the fracture and contact paths ran
     if case == "healing":
         assert ref_counts["healed"] > 0 and ref_counts["formed"] > 0

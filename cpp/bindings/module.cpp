@@ -373,6 +373,7 @@ PYBIND11_MODULE(_core, m) {
   field(system_config, "bond_formation_time", &SystemConfig::bond_formation_time, "");
   field(system_config, "bond_formation_radius_ratio", &SystemConfig::bond_formation_radius_ratio, "");
   field(system_config, "bond_formation_strength_factor", &SystemConfig::bond_formation_strength_factor, "");
+  field(system_config, "sintering_growth_factor", &SystemConfig::sintering_growth_factor, "");
   field(system_config, "max_initial_overlap", &SystemConfig::max_initial_overlap, "");
   field(system_config, "initial_overlap_plastic", &SystemConfig::initial_overlap_plastic, "");
   field(system_config, "max_speed", &SystemConfig::max_speed, "");

@@ -175,6 +175,7 @@ void System::bond_forces_() {
     a.q_over_r = p.creep_activation / kGasConstant;
     a.tensile_strength = p.tensile_strength; a.compressive_strength = p.compressive_strength;
     a.max_radius_ratio = p.max_radius_ratio;
+    a.growth_factor = p.growth_factor;
   }
 #pragma omp parallel num_threads(nthreads_)
   {
@@ -310,7 +311,7 @@ void System::bond_forces_() {
           const double rcap = p.max_radius_ratio * R;
           if (rb < rcap) {
             const double hgt = std::sqrt(std::max(R * R - rb * rb, 0.0));
-            const double hnew = std::max(hgt + dvp * L0, 0.0);  // dvp < 0: creep shortening
+            const double hnew = std::max(hgt + dvp * L0 * p.growth_factor, 0.0);  // dvp < 0: creep shortening
             const double rnew = std::min(std::sqrt(R * R - hnew * hnew), rcap);
             // peripheral rotational strains are phi r_b / L: keep the rotations, rescale
             const double f = rnew / rb;

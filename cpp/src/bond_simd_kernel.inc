@@ -301,7 +301,7 @@ double SNOWDEM_SIMD_NAME(const BondKernelArgs& a, std::size_t begin, std::size_t
         V h2 = R * R - rb * rb;
         h2 = sel(h2 < 0.0, splat(0.0), h2);
         const V hgt = vsqrt(h2);
-        V hnew = hgt + dvp * L0;
+        V hnew = hgt + dvp * L0 * a.growth_factor;
         hnew = sel(hnew < 0.0, splat(0.0), hnew);
         V rnew = vsqrt(R * R - hnew * hnew);
         rnew = sel(rcap < rnew, rcap, rnew);

@@ -165,6 +165,9 @@ System::System(const Sample& sample, const SystemConfig& config) : cfg_(config) 
           "bond_formation_radius_ratio", c.bond_formation_radius_ratio, "it must lie in [0, 1]");
   require(std::isfinite(c.bond_formation_strength_factor) && c.bond_formation_strength_factor > 0.0,
           "bond_formation_strength_factor", c.bond_formation_strength_factor, "it must be > 0");
+  require(std::isfinite(c.sintering_growth_factor) && c.sintering_growth_factor >= 0.0 &&
+              c.sintering_growth_factor <= 1e6,
+          "sintering_growth_factor", c.sintering_growth_factor, "it must lie in [0, 1e6]");
   if (c.youngs_modulus != 0.0)
     require(std::isfinite(c.youngs_modulus) && c.youngs_modulus >= 1.0 && c.youngs_modulus <= 1e15, "youngs_modulus",
             c.youngs_modulus, "it must lie in [1, 1e15] Pa (or 0 for the ice law)");
@@ -314,7 +317,7 @@ void System::resolve_materials_() {
   b.tensile_strength = c.tensile_strength;
   b.compressive_strength = c.compressive_strength;
   b.creep = c.physics.creep;
-  b.growth = c.physics.sintering_growth;
+  b.growth = c.physics.sintering_growth && c.sintering_growth_factor > 0.0;  // factor 0: no growth, exactly
   b.fracture = c.physics.fracture;
   b.pressure_melting = c.physics.pressure_melting;
   b.rotation = c.physics.rotation;
@@ -323,6 +326,7 @@ void System::resolve_materials_() {
   b.formation_time = c.bond_formation_time;
   b.formation_radius_ratio = c.bond_formation_radius_ratio;
   b.formation_strength_factor = c.bond_formation_strength_factor;
+  b.growth_factor = c.sintering_growth_factor;
   b.inv_time_scale = 1.0 / time_scale_;
   b.max_radius_ratio = c.max_bond_radius_ratio;
   b.damping_ratio = c.bond_damping_ratio;
@@ -337,7 +341,7 @@ void System::resolve_materials_() {
 void System::set_physics(const Physics& p) {
   cfg_.physics = p;
   bond_law_.creep = p.creep;
-  bond_law_.growth = p.sintering_growth;
+  bond_law_.growth = p.sintering_growth && cfg_.sintering_growth_factor > 0.0;
   bond_law_.fracture = p.fracture;
   bond_law_.pressure_melting = p.pressure_melting;
   bond_law_.rotation = p.rotation;

@@ -40,6 +40,7 @@ SYSTEM_OPTIONS = {
     "bond_formation_time": "physical contact time (s) before a lasting contact sinters a bond",
     "bond_formation_radius_ratio": "smallest neck/grain radius ratio of a new bond (0: sintering law)",
     "bond_formation_strength_factor": "strength of new bonds relative to the ice strengths",
+    "sintering_growth_factor": "fraction of a neck's creep shortening that grows it (eq. 16) [0, 1e6]; 1 = all (default), 1/F = bulk-ice creep",
     "max_initial_overlap": "largest allowed overlap of unbonded grains, fraction of the smaller radius",
     "initial_overlap_plastic": "initial overlaps are permanent flattening: contacts start at zero force",
     "max_speed": "grain speed (m/s) counted as a numerical blow-up",

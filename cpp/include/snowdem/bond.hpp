@@ -92,6 +92,7 @@ struct BondLawParams {
   double formation_strength_factor = 1.0;
   double inv_time_scale = 1.0;
   double max_radius_ratio = 1.0;   // r_b <= ratio * cap_radius
+  double growth_factor = 1.0;      // fraction of the creep shortening that grows the neck (eq. 16)
 };
 
 // Section properties of a circular neck.

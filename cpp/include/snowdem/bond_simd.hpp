@@ -43,7 +43,7 @@ struct BondKernelArgs {
   double dt = 0, dtp = 0, E = 0, G = 0, creep_uniaxial = 0, creep_shear = 0;
   bool growth = false, fracture = false, nominal_fracture = false, pressure_melting = false;
   double temperature = 0, melting_slope = 0, q_over_r = 0;  // pressure melting
-  double tensile_strength = 0, compressive_strength = 0, max_radius_ratio = 1;
+  double tensile_strength = 0, compressive_strength = 0, max_radius_ratio = 1, growth_factor = 1;
 };
 
 constexpr std::uint8_t kBrokenBond = 255;

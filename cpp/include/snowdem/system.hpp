@@ -79,6 +79,11 @@ struct SystemConfig {
   double bond_formation_time = 1.0;     // s of physical contact before a new bond forms
   double bond_formation_radius_ratio = 0.0;  // minimum neck/grain ratio of a new bond (0: law)
   double bond_formation_strength_factor = 1.0;  // new bonds' strength relative to the ice
+  // Fraction of a neck's compressive creep shortening that drives its growth by pressure
+  // sintering (eq. 16): 1 (default) takes all of it, so growth carries the neck creep factor F
+  // of IceParams; 1 / F grows necks with the bulk-ice creep. An exploration knob
+  // (docs/physics.md, "What F does to neck growth"), not a calibrated constant.
+  double sintering_growth_factor = 1.0;
   // safety
   double max_initial_overlap = 0.1;     // of the smaller radius, for unbonded touching pairs
   // Initial overlaps of unbonded grains are permanent (plastic) flattening: contacts start
