@@ -352,7 +352,8 @@ SYSTEM_VALID = {
     "max_bond_radius_ratio": st.floats(0, 1), "bond_damping_ratio": st.floats(0, 1),
     "fracture_criterion": st.sampled_from(["nominal", "peripheral", "other"]),
     "bond_formation_time": st.floats(0, 10), "bond_formation_radius_ratio": st.floats(0, 1),
-    "bond_formation_strength_factor": st.floats(0, 2), "max_initial_overlap": st.floats(0, 1),
+    "bond_formation_strength_factor": st.floats(0, 2), "sintering_growth_factor": st.floats(0, 2),
+    "max_initial_overlap": st.floats(0, 1),
     "initial_overlap_plastic": st.booleans(), "max_speed": st.floats(0.1, 1000),
     "energy_check_interval": st.integers(-2, 5000),
 }
