@@ -129,6 +129,7 @@ inline void transpose(V* r) {
 }
 
 constexpr int kFields = kBondStateDoubles;
+constexpr std::size_t kPrefetchBlocks = 4;
 static_assert(kFields % W == 0, "the bond state splits into W x W tiles");
 
 // A block's bond states as one vector per field: a full block of consecutive bonds by W x W
@@ -205,7 +206,15 @@ double SNOWDEM_SIMD_NAME(const BondKernelArgs& a, std::size_t begin, std::size_t
   const double dt = a.dt, dtp = a.dtp, E = a.E, G = a.G;
   const double inv_T = 1.0 / a.temperature;
   const double T_max = kIcePointK - 1e-3;
+  // the bond records a few blocks ahead, line by line: a block's first touch of its records
+  // otherwise waits on memory once they no longer fit in the caches
+  const std::size_t record_bytes = a.stride_d * sizeof(double);
+  const char* records = reinterpret_cast<const char*>(a.bi);
   for (std::size_t b0 = begin; b0 < end; b0 += W) {
+    if (b0 + (kPrefetchBlocks + 1) * W <= end) {
+      const char* p = records + (b0 + kPrefetchBlocks * W) * record_bytes;
+      for (std::size_t off = 0; off < W * record_bytes; off += 64) __builtin_prefetch(p + off);
+    }
     long long kd[W], kk[W], gi[W], gj[W], si[W], sj[W];
     bool live[W];
     for (int l = 0; l < W; ++l) {
