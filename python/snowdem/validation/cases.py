@@ -145,8 +145,9 @@ class TransitionalSoftening(Case):
     known_deviation = ("quick level, calibrated neck creep (F = 1000, docs/physics.md): no collapse at 4e-4 1/s "
                        "but no softening either -- the stress is still at 96-99 % of its peak (95-135 kPa) at 8 % "
                        "strain (-4 and -10 C ductile, -16 C with small drops); to 15 % the quick sample keeps "
-                       "hardening (145, 161 kPa at -4, -10 C), and so does the full level (paper sample, -4 C: "
-                       "40 kPa at 2 %, 120 kPa at 15 %). Likely cause, measured "
+                       "hardening (145, 161 kPa at -4, -10 C). Full level (paper sample, 15 %): -4 C ductile and "
+                       "hardening (40 kPa at 2 %, 120 kPa at 15 %), -10 and -16 C brittle (peaks 83 and 71 kPa "
+                       "at 9.5 and 14.8 %). Likely cause, measured "
                        "(validation/transitional_diagnosis.py): neck growth by pressure sintering (eq. 16), which "
                        "follows the F-enhanced creep -- with growth off the quick sample peaks at 0.3-1.6 % and "
                        "softens without collapse to 81-86 % of the peak at 15 % at all three temperatures. With "
@@ -386,7 +387,9 @@ class SecondBrittlenessTransition(Case):
                        "keeps falling (x0.93; sample by sample x0.85, 1.02, 0.93, 0.99) instead of rising: no transition at "
                        "5e-2 1/s. The model's brittle "
                        "strength rises with falling rate only in the transition (yield_vs_rate: maximum at "
-                       "4e-4 1/s at -10 C), a decade or more below the paper's 5e-2 1/s")
+                       "4e-4 1/s at -10 C), a decade or more below the paper's 5e-2 1/s. Not run at the full level; "
+                       "its yield_vs_rate runs (-10 C, not -7.5) give 59, 38, 41 kPa at 4, 4e-2, 4e-3 1/s: a "
+                       "small rise below 5e-2 1/s, but a fall of x0.65 above it")
 
     @staticmethod
     def seeds(level):
