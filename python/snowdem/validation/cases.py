@@ -382,14 +382,14 @@ class SecondBrittlenessTransition(Case):
     rates = (4.0, 0.4, 4e-2, 4e-3)
     temperature_c = -7.5
     in_default_tests = True
-    known_deviation = ("quick level, mean of 4 samples: 96.5, 91.1, 88.4, 82.6 kPa at 4, 0.4, 4e-2, 4e-3 1/s -- flat "
-                       "above 5e-2 1/s as found (x0.94, x0.97 per decade), but from 4e-2 to 4e-3 1/s the yield "
-                       "keeps falling (x0.93; sample by sample x0.85, 1.02, 0.93, 0.99) instead of rising: no transition at "
-                       "5e-2 1/s. The model's brittle "
-                       "strength rises with falling rate only in the transition (yield_vs_rate: maximum at "
-                       "4e-4 1/s at -10 C), a decade or more below the paper's 5e-2 1/s. Not run at the full level; "
-                       "its yield_vs_rate runs (-10 C, not -7.5) give 59, 38, 41 kPa at 4, 4e-2, 4e-3 1/s: a "
-                       "small rise below 5e-2 1/s, but a fall of x0.65 above it")
+    known_deviation = ("quick level, mean of 4 samples: 96.5, 91.1, 88.4, 82.6 kPa at 4, 0.4, 4e-2, 4e-3 1/s -- "
+                       "flat above 5e-2 1/s as found (x0.94, x0.97 per decade), but from 4e-2 to 4e-3 1/s the "
+                       "yield keeps falling (x0.93; sample by sample x0.85, 1.02, 0.93, 0.99) instead of rising: "
+                       "no transition at 5e-2 1/s. The model's brittle strength rises with falling rate only in "
+                       "the transition (yield_vs_rate: maximum at 4e-4 1/s at -10 C), a decade or more below the "
+                       "paper's 5e-2 1/s. Not run at the full level; its yield_vs_rate runs (-10 C, not -7.5) "
+                       "give 59, 38, 41 kPa at 4, 4e-2, 4e-3 1/s: a small rise below 5e-2 1/s, but a fall of "
+                       "x0.65 above it")
 
     @staticmethod
     def seeds(level):
@@ -449,6 +449,7 @@ class SecondBrittlenessTransition(Case):
                             ratio_below_by_sample=[results[f"rate_{4e-3:g}_seed_{k}"].yield_strength /
                                                    results[f"rate_{4e-2:g}_seed_{k}"].yield_strength
                                                    for k in self.seeds(level)])
+
 
 class ConfinedTemperature(Case):
     name = "confined_temperature"
