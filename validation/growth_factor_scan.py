@@ -17,26 +17,18 @@ import tempfile
 import time
 
 import snowdem as sd
-from snowdem.store import load_result
-from snowdem.sweep import _key
-from snowdem.validation import CASES
+from snowdem import validation
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 DEFAULT_CASES = ["transitional_softening", "yield_vs_rate", "ductile_plateau", "brittle_sawtooth", "bonding_strength"]
 
 
-def judge_with_factor(case, factor, store, processes):
-    named = case.points("quick")
-    points = {n: {**p, "sintering_growth_factor": float(factor)} for n, p in named.items()}
-    df = sd.sweep(points=list(points.values()), store=store, processes=processes, progress=False).set_index("key")
-    failed = [n for n, p in points.items() if df.loc[_key(p), "status"] != "done"]
-    if failed:
-        return {"status": "runs failed", "failed": failed}
-    results = {n: load_result(os.path.join(store, f"run-{_key(p)}.h5")) for n, p in points.items()}
-    o = case.judge(results, "quick")
-    return {"status": "pass" if o.passed else "fail", "ours": o.ours, "gap": o.gap,
-            "yields_kpa": {n: r.yield_strength / 1e3 for n, r in results.items()},
-            "regimes": {n: r.regime for n, r in results.items()}}
+def summary(outcome):
+    if not outcome.results:
+        return {"status": "runs failed", "gap": outcome.gap}
+    return {"status": outcome.status, "ours": outcome.ours, "gap": outcome.gap,
+            "yields_kpa": {n: r.yield_strength / 1e3 for n, r in outcome.results.items()},
+            "regimes": {n: r.regime for n, r in outcome.results.items()}}
 
 
 def main():
@@ -53,10 +45,11 @@ def main():
            "factors": args.factors, "cases": args.cases, "store": store, "results": {}}
     t0 = time.time()
     for factor in args.factors:
-        row = {}
-        for name in args.cases:
-            row[name] = judge_with_factor(CASES[name], factor, store, args.processes)
-            print(f"factor {factor:g}  {name:<24} {row[name]['status']:<6} {row[name].get('ours', '')}", flush=True)
+        outcomes = validation.run(args.cases, level="quick", store=store, processes=args.processes, progress=False,
+                                  extra={"sintering_growth_factor": float(factor)})
+        row = {o.case: summary(o) for o in outcomes}
+        for name, r in row.items():
+            print(f"factor {factor:g}  {name:<24} {r['status']:<6} {r.get('ours', '')}", flush=True)
         out["results"][f"{factor:g}"] = row
         out["wall_s"] = time.time() - t0
         out["written"] = time.strftime("%Y-%m-%d %H:%M")

@@ -22,14 +22,12 @@ import numpy as np
 
 import snowdem as sd
 from snowdem.store import load_result
+from snowdem.timescale import physics_rules
 from snowdem.validation.runs import QUICK_EFFECTIVE_RATE, spec_for
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 RATE = 4e-4
-BASE = {"creep": True, "sintering_growth": True, "bond_formation": True, "bond_aging": False,
-        "pressure_melting": True, "rotation": True, "fracture": True}  # what "auto" chooses at 4e-4 1/s
-VARIANTS = {"auto": "auto", "no_bond_formation": {**BASE, "bond_formation": False},
-            "no_neck_growth": {**BASE, "sintering_growth": False}}
+VARIANTS = {"auto": {}, "no_bond_formation": {"bond_formation": False}, "no_neck_growth": {"sintering_growth": False}}
 STRAINS = (0.01, 0.02, 0.03, 0.05, 0.08, 0.1, 0.12, 0.15, 0.2, 0.25)
 
 
@@ -53,8 +51,10 @@ def main():
     spec = spec_for("quick")
     points, names = [], []
     for t in args.temperatures:
-        for name, physics in VARIANTS.items():
-            points.append(dict(spec=spec.to_dict(), strain_rate=RATE, temperature_c=t, physics=physics,
+        auto, _ = physics_rules(RATE, args.final_strain, t)  # what physics="auto" chooses
+        for name, change in VARIANTS.items():
+            points.append(dict(spec=spec.to_dict(), strain_rate=RATE, temperature_c=t,
+                               physics="auto" if not change else {**auto, **change},
                                time_scaling=QUICK_EFFECTIVE_RATE / RATE, final_strain=args.final_strain))
             names.append((t, name))
     t0 = time.time()

@@ -317,7 +317,7 @@ void System::resolve_materials_() {
   b.tensile_strength = c.tensile_strength;
   b.compressive_strength = c.compressive_strength;
   b.creep = c.physics.creep;
-  b.growth = c.physics.sintering_growth && c.sintering_growth_factor > 0.0;  // factor 0: no growth, exactly
+  b.growth = neck_growth_on_();
   b.fracture = c.physics.fracture;
   b.pressure_melting = c.physics.pressure_melting;
   b.rotation = c.physics.rotation;
@@ -338,10 +338,14 @@ void System::resolve_materials_() {
   }
 }
 
+// Neck growth by pressure sintering runs when switched on with a non-zero growth factor (a
+// factor of 0 must leave every radius exactly as it is, without a root of R^2 - h^2 per bond).
+bool System::neck_growth_on_() const { return cfg_.physics.sintering_growth && cfg_.sintering_growth_factor > 0.0; }
+
 void System::set_physics(const Physics& p) {
   cfg_.physics = p;
   bond_law_.creep = p.creep;
-  bond_law_.growth = p.sintering_growth && cfg_.sintering_growth_factor > 0.0;
+  bond_law_.growth = neck_growth_on_();
   bond_law_.fracture = p.fracture;
   bond_law_.pressure_melting = p.pressure_melting;
   bond_law_.rotation = p.rotation;

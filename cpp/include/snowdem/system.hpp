@@ -207,6 +207,7 @@ class System {
   template <ContactLawKind L> void wall_forces_(Wall& w);
   void gather_();
   void form_bonds_();
+  bool neck_growth_on_() const;
   void refresh_stability_();
   void check_health_(double vmax2, bool finite);
   void check_energy_();

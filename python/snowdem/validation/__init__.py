@@ -25,19 +25,25 @@ def _select(names):
     return [CASES[n] for n in names]
 
 
-def run(cases=None, level="quick", store="validation-runs", processes=None, progress=None):
+def run(cases=None, level="quick", store="validation-runs", processes=None, progress=None, extra=None):
     """Run the cases (names; all by default) at `level` ('quick' or 'full'): their runs go through
     snowdem.sweep into `store` (resumable), then each case judges its results. Returns a list of
-    Outcomes, each with the results it used in `outcome.results` and its `outcome.figure()`."""
+    Outcomes, each with the results it used in `outcome.results` and its `outcome.figure()`.
+    extra: settings added to every run (a study of one option, e.g. validation/growth_factor_scan.py);
+    such runs are other points, so they never mix with the default ones in a store."""
     from ..store import load_sample
     from ..sweep import _key, load_sweep, sweep
 
     if level not in LEVELS:
         raise ValueError(f"level = {level!r} is not known: choose from {', '.join(LEVELS)}")
     selected = _select(cases)
+
+    def points_of(case):
+        return {n: {**p, **(extra or {})} for n, p in case.points(level).items()}
+
     wanted = {}
     for case in selected:
-        for p in case.points(level).values():
+        for p in points_of(case).values():
             wanted[_key(p)] = p
     store = os.path.abspath(store)
     _check_store_physics(store)
@@ -45,7 +51,7 @@ def run(cases=None, level="quick", store="validation-runs", processes=None, prog
     table = load_sweep(store, keys=list(wanted), results=True).set_index("key")
     outcomes = []
     for case in selected:
-        named = case.points(level)
+        named = points_of(case)
         failed = [n for n, p in named.items() if table.loc[_key(p), "status"] != "done"]
         if failed:
             errors = "; ".join(f"{n}: {table.loc[_key(named[n]), 'error']}" for n in failed)
