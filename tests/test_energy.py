@@ -113,3 +113,26 @@ def test_free_spin_orientation_follows_the_scheme_exactly(omega_dt):
     expected = np.concatenate([[np.cos(angle / 2)], np.sin(angle / 2) * axis])
     assert abs(np.linalg.norm(q) - 1.0) < 1e-14
     assert np.allclose(q, expected, rtol=0, atol=1e-12), (q, expected)
+
+
+@pytest.mark.parametrize("threads", [1, 2])
+def test_orientations_of_many_grains_each_follow_the_scheme(threads):
+    # the update runs four grains at a time across each thread's share of grains, with a padded
+    # last block: every grain, whichever lane or block it lands in, and whether its block mixes
+    # slow spins (series) with a fast one (root), turns by exactly 2 atan(|w| dt / 2) per step
+    n = 11
+    rng = np.random.default_rng(3)
+    pos = np.column_stack([np.arange(n) * 0.02, np.zeros(n), np.zeros(n)])  # far apart: no contacts
+    s = sd.System(sd.Sample(pos, np.full(n, 2.5e-3)), gravity=(0, 0, 0), threads=threads)
+    axes = rng.normal(size=(n, 3))
+    axes /= np.linalg.norm(axes, axis=1)[:, None]
+    omega_dt = np.full(n, 1e-6)
+    omega_dt[[2, 9]] = 2e-2  # one fast grain in the first block, one in the padded last
+    s.angular_velocities[:] = (omega_dt / s.dt)[:, None] * axes
+    steps = 500
+    s.run(steps)
+    q = np.asarray(s.orientations)
+    angle = steps * 2.0 * np.arctan(0.5 * omega_dt)
+    expected = np.column_stack([np.cos(angle / 2), np.sin(angle / 2)[:, None] * axes])
+    assert np.all(np.abs(np.linalg.norm(q, axis=1) - 1.0) < 1e-14)
+    assert np.allclose(q, expected, rtol=0, atol=1e-12), np.abs(q - expected).max()

@@ -10,21 +10,6 @@
 
 namespace snowdem {
 
-double max_displacement(const std::vector<Vec3>& pos, const std::vector<Vec3>& ref_pos, int nthreads) {
-  if (ref_pos.size() != pos.size()) return std::numeric_limits<double>::infinity();
-  double m2 = 0.0;
-  const std::size_t n = pos.size();
-  // the team is capped at the System's threads: a 1-thread run must not spawn (and, on a busy
-  // machine, spin-wait on) a team of all cores every step
-  const int team = nthreads > 0 ? nthreads : max_threads();
-#pragma omp parallel for reduction(max : m2) schedule(static) num_threads(team)
-  for (std::size_t i = 0; i < n; ++i) {
-    const double d2 = (pos[i] - ref_pos[i]).squaredNorm();
-    if (d2 > m2) m2 = d2;
-  }
-  return std::sqrt(m2);
-}
-
 namespace {
 inline bool contains_sorted(const Csr& c, std::uint32_t row, std::uint32_t value) {
   if (c.first.empty()) return false;

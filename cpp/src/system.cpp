@@ -9,6 +9,7 @@
 #include <limits>
 #include <map>
 
+#include "snowdem/orientation.hpp"
 #include "snowdem/parallel.hpp"
 
 namespace snowdem {
@@ -661,8 +662,7 @@ void System::refresh_stability_() {
   }
 }
 
-bool System::needs_rebuild_() const {
-  const double dmax = max_displacement(st_.pos, nl_.ref_pos, nthreads_);
+bool System::needs_rebuild_(double dmax) const {
   if (2.0 * dmax > skin_) return true;
   for (const Wall& w : walls_)
     if (dmax + w.displacement.norm() > skin_) return true;
@@ -690,43 +690,6 @@ void System::rebuild_neighbors() {
 // ---------------------------------------------------------------------------------------
 // stepping
 
-namespace {
-// Where the loader supports it, an AVX2 copy of a hot loop is chosen at load time (GCC function
-// multiversioning); "avx2" without FMA, so both copies round alike.
-#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__)
-#define SNOWDEM_CLONES __attribute__((target_clones("avx2", "default")))
-#else
-#define SNOWDEM_CLONES
-#endif
-
-// Orientations (output only for spheres): q += dt/2 (0, w) q, renormalised -- first order in
-// |w| dt per step, without the sin/cos of the exact rotation. A loop of its own over plain
-// arrays so that it vectorises; the same operations per grain as a scalar loop.
-SNOWDEM_CLONES void advance_orientations(double* __restrict quat, const double* __restrict angvel, std::size_t n,
-                                         double hw) {
-#pragma omp simd
-  for (std::size_t i = 0; i < n; ++i) {
-    double* q = quat + 4 * i;
-    const double* w = angvel + 3 * i;
-    const double q0 = q[0], q1 = q[1], q2 = q[2], q3 = q[3];
-    const double wx = w[0] * hw, wy = w[1] * hw, wz = w[2] * hw;
-    const double a0 = q0 - wx * q1 - wy * q2 - wz * q3;
-    const double a1 = q1 + wx * q0 + wy * q3 - wz * q2;
-    const double a2 = q2 - wx * q3 + wy * q0 + wz * q1;
-    const double a3 = q3 + wx * q2 - wy * q1 + wz * q0;
-    // |a|^2 = 1 + e with e ~ |w dt / 2|^2 (a unit q plus an orthogonal increment): below
-    // |e| = 1e-6 the series of (1 + e)^(-1/2) to e^2 is exact to round-off (next term
-    // 5/16 |e|^3 <= 3e-19), and spares the root and the division
-    const double e = (a0 * a0 + a1 * a1 + a2 * a2 + a3 * a3) - 1.0;
-    const double inv = std::fabs(e) < 1e-6 ? 1.0 - e * (0.5 - 0.375 * e) : 1.0 / std::sqrt(1.0 + e);
-    q[0] = a0 * inv;
-    q[1] = a1 * inv;
-    q[2] = a2 * inv;
-    q[3] = a3 * inv;
-  }
-}
-}  // namespace
-
 void System::run(long steps) {
   require(steps >= 0, "steps", double(steps), "it must be >= 0");
   for (long s = 0; s < steps; ++s) step();
@@ -738,25 +701,47 @@ void System::step() {
   const std::size_t n = st_.n;
   const double h = 0.5 * dt_;
   const bool rot = cfg_.physics.rotation;
-  // first half kick and drift
-  double ext_work = 0.0, pmax = 0.0;
-#pragma omp parallel for schedule(static) num_threads(nthreads_) reduction(+ : ext_work) reduction(max : pmax)
-  for (std::size_t i = 0; i < n; ++i) {
-    st_.vel[i] += h * st_.inv_mass[i] * st_.force[i];
-    st_.pos[i] += dt_ * st_.vel[i];
-    const double a = st_.pos[i].cwiseAbs().maxCoeff();
-    if (!(a <= pmax)) pmax = std::isnan(a) ? std::numeric_limits<double>::infinity() : a;
-    ext_work += dt_ * (st_.ext_force[i].dot(st_.vel[i]) + st_.ext_torque[i].dot(st_.angvel[i]));
-    if (!rot) st_.angvel[i].setZero();  // without rotation, spins are not part of the model
-    if (rot) st_.angvel[i] += h * st_.inv_inertia[i] * st_.torque[i];
-  }
-  if (rot && n > 0) {
+  // first half kick and drift, orientations, and the displacement since the last neighbour
+  // build: one pass (one parallel region) over each thread's own contiguous share of grains,
+  // whose partial sums are combined in thread order afterwards
+  const bool track = nl_.ref_pos.size() == n;
+  step_partials_.assign(static_cast<std::size_t>(nthreads_), StepPartial());
 #pragma omp parallel num_threads(nthreads_)
-    {
-      const std::size_t T = static_cast<std::size_t>(num_threads()), t = static_cast<std::size_t>(thread_id());
-      advance_orientations(st_.quat.data() + 4 * (n * t / T), st_.angvel[0].data() + 3 * (n * t / T),
-                           n * (t + 1) / T - n * t / T, 0.5 * dt_);
+  {
+    const std::size_t team = static_cast<std::size_t>(num_threads()), t = static_cast<std::size_t>(thread_id());
+    const std::size_t begin = n * t / team, end = n * (t + 1) / team;
+    // raw pointers, so that the stores through them do not make the compiler reload every
+    // array's address from the System at each grain
+    Vec3* __restrict pos = st_.pos.data();
+    Vec3* __restrict vel = st_.vel.data();
+    Vec3* __restrict w = st_.angvel.data();
+    const Vec3* __restrict F = st_.force.data();
+    const Vec3* __restrict torque = st_.torque.data();
+    const Vec3* __restrict F_ext = st_.ext_force.data();
+    const Vec3* __restrict T_ext = st_.ext_torque.data();
+    const Vec3* __restrict ref = nl_.ref_pos.data();
+    const double* __restrict inv_m = st_.inv_mass.data();
+    const double* __restrict inv_I = st_.inv_inertia.data();
+    const double dt = dt_;
+    StepPartial p;
+    for (std::size_t i = begin; i < end; ++i) {
+      vel[i] += h * inv_m[i] * F[i];
+      pos[i] += dt * vel[i];
+      const double a = pos[i].cwiseAbs().maxCoeff();
+      if (!(a <= p.max_coordinate)) p.max_coordinate = std::isnan(a) ? std::numeric_limits<double>::infinity() : a;
+      if (track) p.max_displacement2 = std::max(p.max_displacement2, (pos[i] - ref[i]).squaredNorm());
+      p.external_work += dt * (F_ext[i].dot(vel[i]) + T_ext[i].dot(w[i]));
+      if (!rot) w[i].setZero();  // without rotation, spins are not part of the model
+      if (rot) w[i] += h * inv_I[i] * torque[i];
     }
+    if (rot && end > begin) advance_orientations(st_.quat.data() + 4 * begin, st_.angvel[begin].data(), end - begin, h);
+    step_partials_[t] = p;
+  }
+  double ext_work = 0.0, pmax = 0.0, disp2 = track ? 0.0 : std::numeric_limits<double>::infinity();
+  for (const StepPartial& p : step_partials_) {
+    ext_work += p.external_work;
+    if (!(p.max_coordinate <= pmax)) pmax = p.max_coordinate;
+    disp2 = std::max(disp2, p.max_displacement2);
   }
   ledger_.external_work += ext_work;
   for (Wall& w : walls_) {
@@ -774,20 +759,30 @@ void System::step() {
                  " m)");
     }
   }
-  if (needs_rebuild_()) rebuild_neighbors();
+  if (needs_rebuild_(std::sqrt(disp2))) rebuild_neighbors();
 
   compute_forces_();
 
   // second half kick, health
   double vmax2 = 0.0;
   int bad = 0;
-#pragma omp parallel for schedule(static) num_threads(nthreads_) reduction(max : vmax2) reduction(+ : bad)
-  for (std::size_t i = 0; i < n; ++i) {
-    st_.vel[i] += h * st_.inv_mass[i] * st_.force[i];
-    if (rot) st_.angvel[i] += h * st_.inv_inertia[i] * st_.torque[i];
-    const double v2 = st_.vel[i].squaredNorm();
-    if (!(std::isfinite(v2) && all_finite(st_.pos[i]) && std::isfinite(st_.angvel[i].squaredNorm()))) ++bad;
-    if (v2 > vmax2) vmax2 = v2;
+#pragma omp parallel num_threads(nthreads_)
+  {
+    Vec3* __restrict vel = st_.vel.data();
+    Vec3* __restrict w = st_.angvel.data();
+    const Vec3* __restrict pos = st_.pos.data();
+    const Vec3* __restrict F = st_.force.data();
+    const Vec3* __restrict torque = st_.torque.data();
+    const double* __restrict inv_m = st_.inv_mass.data();
+    const double* __restrict inv_I = st_.inv_inertia.data();
+#pragma omp for schedule(static) reduction(max : vmax2) reduction(+ : bad)
+    for (std::size_t i = 0; i < n; ++i) {
+      vel[i] += h * inv_m[i] * F[i];
+      if (rot) w[i] += h * inv_I[i] * torque[i];
+      const double v2 = vel[i].squaredNorm();
+      if (!(std::isfinite(v2) && all_finite(pos[i]) && std::isfinite(w[i].squaredNorm()))) ++bad;
+      if (v2 > vmax2) vmax2 = v2;
+    }
   }
   ++step_;
   time_ += dt_;

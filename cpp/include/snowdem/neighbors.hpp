@@ -38,7 +38,4 @@ struct NeighborList {
              const Csr& excluded, int nthreads = 0);
 };
 
-// Largest displacement of any grain since the last build (m).
-double max_displacement(const std::vector<Vec3>& pos, const std::vector<Vec3>& ref_pos, int nthreads = 0);
-
 }  // namespace snowdem

@@ -199,7 +199,7 @@ class System {
   void rebuild_bond_topology_();
   void select_bond_kernel_();
   BondKernelFn active_bond_kernel_() const;
-  bool needs_rebuild_() const;
+  bool needs_rebuild_(double max_displacement) const;  // since the last neighbour build
   void compute_forces_();
   void evaluate_forces_();
   template <ContactLawKind L> void pair_forces_();
@@ -241,6 +241,11 @@ class System {
   long bonds_formed_ = 0;
   long bonds_healed_ = 0;
   long dt_reductions_ = 0;
+  // per-thread results of the first half kick (step), combined in thread order
+  struct StepPartial {
+    double external_work = 0.0, max_coordinate = 0.0, max_displacement2 = 0.0;
+  };
+  std::vector<StepPartial> step_partials_;
   double energy_ref_ = 0.0, energy_scale_ = 0.0;
   bool energy_ref_set_ = false;
   bool forces_valid_ = false;
