@@ -209,9 +209,7 @@ void System::load_state_(const std::string& full) {
   bond_history_ = std::move(bond_history);
   walls_ = std::move(walls);
   rebuild_bond_topology_();
-  pair_F_.assign(nl_.size(), Vec3::Zero());
-  pair_Ti_.assign(nl_.size(), Vec3::Zero());
-  pair_Tj_.assign(nl_.size(), Vec3::Zero());
+  reset_pair_slots_();
 }
 
 }  // namespace snowdem

@@ -25,6 +25,7 @@ void System::pair_forces_() {
   const double* mass = st_.mass.data();
   const bool form = cfg_.physics.bond_formation && dt > 0.0;
   const double t_form = cfg_.bond_formation_time;
+  std::uint8_t* live = pair_live_.data();
 #pragma omp parallel num_threads(nthreads_)
   {
     Dissipation dis;
@@ -36,9 +37,7 @@ void System::pair_forces_() {
       const double rs = rad[i] + rad[j];
       const double d2 = dx.squaredNorm();
       if ((h.flags & ContactHistory::kBonded) || (d2 >= rs * rs && !(h.flags & ContactHistory::kTouching))) {
-        pair_F_[k].setZero();
-        pair_Ti_[k].setZero();
-        pair_Tj_[k].setZero();
+        if (live[k]) clear_pair_slots_(k);  // zeroed once, when the pair stops carrying force
         continue;
       }
       const double dist = std::sqrt(d2);
@@ -55,11 +54,10 @@ void System::pair_forces_() {
         pair_F_[k] = F;
         pair_Ti_[k] = li * nxF;
         pair_Tj_[k] = lj * nxF;
+        live[k] = 1;
         if (form && h.age >= t_form) h.flags |= ContactHistory::kFormBond;
-      } else {
-        pair_F_[k].setZero();
-        pair_Ti_[k].setZero();
-        pair_Tj_[k].setZero();
+      } else if (live[k]) {
+        clear_pair_slots_(k);
       }
     }
     tl[thread_id()] = dis;
@@ -69,6 +67,23 @@ void System::pair_forces_() {
     ledger_.plastic += d.plastic;
     ledger_.contact_damping += d.damping;
   }
+}
+
+// A pair's slots hold its force and torques while it touches and zeros otherwise; pair_live_
+// says which, so that the many pairs of the Verlet list that do not touch cost neither stores
+// here nor loads in gather_.
+void System::reset_pair_slots_() {
+  pair_F_.assign(nl_.size(), Vec3::Zero());
+  pair_Ti_.assign(nl_.size(), Vec3::Zero());
+  pair_Tj_.assign(nl_.size(), Vec3::Zero());
+  pair_live_.assign(nl_.size(), 0);
+}
+
+void System::clear_pair_slots_(std::size_t k) {
+  pair_F_[k].setZero();
+  pair_Ti_[k].setZero();
+  pair_Tj_[k].setZero();
+  pair_live_[k] = 0;
 }
 
 template <ContactLawKind L>
@@ -123,16 +138,20 @@ void System::gather_() {
   const std::size_t n = st_.n;
   const Vec3 g = cfg_.gravity;
   const bool rot = cfg_.physics.rotation;
+  const std::uint8_t* live = pair_live_.data();
 #pragma omp parallel for schedule(static) num_threads(nthreads_)
   for (std::size_t p = 0; p < n; ++p) {
     Vec3 F = st_.mass[p] * g + st_.ext_force[p];
     Vec3 T = st_.ext_torque[p];
+    // pairs whose slots hold zeros add nothing: one byte read instead of two slots
     for (std::uint32_t k = nl_.first[p]; k < nl_.first[p + 1]; ++k) {
+      if (!live[k]) continue;
       F += pair_F_[k];
       T += pair_Ti_[k];
     }
     for (std::uint32_t a = nl_.as_second.first[p]; a < nl_.as_second.first[p + 1]; ++a) {
       const std::uint32_t k = nl_.as_second.items[a];
+      if (!live[k]) continue;
       F -= pair_F_[k];
       T += pair_Tj_[k];
     }

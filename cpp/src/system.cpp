@@ -251,9 +251,7 @@ System::System(const Sample& sample, const SystemConfig& config) : cfg_(config) 
       if (ov > 0.0) nl_.hist[k].offset = ov;
     }
   }
-  pair_F_.assign(nl_.size(), Vec3::Zero());
-  pair_Ti_.assign(nl_.size(), Vec3::Zero());
-  pair_Tj_.assign(nl_.size(), Vec3::Zero());
+  reset_pair_slots_();
 
   if (!(std::isfinite(pair_law_.hardness) && pair_law_.hardness > 0.0))
     throw std::invalid_argument("the contact hardness is " + num(pair_law_.hardness) +
@@ -671,9 +669,7 @@ bool System::needs_rebuild_(double dmax) const {
 
 void System::rebuild_neighbors() {
   nl_.build(st_.pos, st_.radius, skin_, bond_exclusion_, nthreads_);
-  pair_F_.assign(nl_.size(), Vec3::Zero());
-  pair_Ti_.assign(nl_.size(), Vec3::Zero());
-  pair_Tj_.assign(nl_.size(), Vec3::Zero());
+  reset_pair_slots_();
   for (Wall& w : walls_) {
     w.displacement.setZero();
     w.candidates.clear();
@@ -866,7 +862,8 @@ std::size_t System::memory_bytes() const {
                   bytes(st_.inv_inertia);
   b += bytes(nl_.pi) + bytes(nl_.pj) + bytes(nl_.first) + bytes(nl_.as_second) + bytes(nl_.hist) + bytes(nl_.ref_pos);
   b += bytes(bonds_) + bytes(bond_history_) + bytes(bond_first_) + bytes(bond_second_) + bytes(bond_exclusion_);
-  b += bytes(pair_F_) + bytes(pair_Ti_) + bytes(pair_Tj_) + bytes(bond_F_) + bytes(bond_Ti_) + bytes(bond_Tj_);
+  b += bytes(pair_F_) + bytes(pair_Ti_) + bytes(pair_Tj_) + bytes(pair_live_);
+  b += bytes(bond_F_) + bytes(bond_Ti_) + bytes(bond_Tj_);
   b += bytes(bond_mode_);
   for (const Wall& w : walls_) b += bytes(w.hist) + bytes(w.candidates);
   return b;

@@ -206,6 +206,8 @@ class System {
   template <ContactLawKind L> void bond_forces_();
   template <ContactLawKind L> void wall_forces_(Wall& w);
   void gather_();
+  void reset_pair_slots_();
+  void clear_pair_slots_(std::size_t k);
   void form_bonds_();
   bool neck_growth_on_() const;
   void refresh_stability_();
@@ -225,6 +227,7 @@ class System {
   BondLawParams bond_law_;
   // per-interaction force buffers (deterministic gather, no atomics)
   std::vector<Vec3> pair_F_, pair_Ti_, pair_Tj_;
+  std::vector<std::uint8_t> pair_live_;  // 1: the pair's slots hold a force (else zeros)
   std::vector<Vec3> bond_F_, bond_Ti_, bond_Tj_;
   // scratch of the vectorised bond kernel: failure mode per bond (or broken before the step)
   std::vector<std::uint8_t> bond_mode_;
