@@ -36,6 +36,8 @@ void System::pair_forces_() {
       const Vec3 dx = pos[j] - pos[i];
       const double rs = rad[i] + rad[j];
       const double d2 = dx.squaredNorm();
+      // apart and not touching before (or bonded): nothing to do, without a look at the history
+      if (!live[k] && d2 >= rs * rs) continue;
       if ((h.flags & ContactHistory::kBonded) || (d2 >= rs * rs && !(h.flags & ContactHistory::kTouching))) {
         if (live[k]) clear_pair_slots_(k);  // zeroed once, when the pair stops carrying force
         continue;
@@ -70,13 +72,18 @@ void System::pair_forces_() {
 }
 
 // A pair's slots hold its force and torques while it touches and zeros otherwise; pair_live_
-// says which, so that the many pairs of the Verlet list that do not touch cost neither stores
-// here nor loads in gather_.
+// says which (1: the slots may hold a force), so that the many pairs of the Verlet list that do
+// not touch cost neither stores here nor loads in gather_. A pair whose history says touching
+// and not bonded is always live: a pair that is not live and apart needs no look at its history.
 void System::reset_pair_slots_() {
   pair_F_.assign(nl_.size(), Vec3::Zero());
   pair_Ti_.assign(nl_.size(), Vec3::Zero());
   pair_Tj_.assign(nl_.size(), Vec3::Zero());
-  pair_live_.assign(nl_.size(), 0);
+  pair_live_.resize(nl_.size());
+  for (std::size_t k = 0; k < nl_.size(); ++k) {
+    const std::uint32_t f = nl_.hist[k].flags;
+    pair_live_[k] = (f & ContactHistory::kTouching) && !(f & ContactHistory::kBonded);
+  }
 }
 
 void System::clear_pair_slots_(std::size_t k) {
