@@ -85,3 +85,65 @@ def test_dask_local_cluster_gives_identical_numbers(local, tmp_path):
         dd = sd.sweep(points=_points(), store=str(tmp_path), client=client, progress=False)
     assert np.array_equal(dd.yield_strength.values, df.yield_strength.values)
     assert list(dd.key) == list(df.key)
+
+
+def _checkpointed_point():
+    # checkpoints every 0.05 % strain, so that a run of 0.2 % writes several
+    return {**_points()[0], "checkpoint_every": 0.0005}
+
+
+def test_cut_off_point_resumes_from_its_checkpoint(tmp_path):
+    from snowdem.sweep import run_fraction, run_point
+
+    point = _checkpointed_point()
+    key = _key(point)
+    whole = sd.sweep(points=[point], store=str(tmp_path / "whole"), processes=1, progress=False)
+    reference = sd.load(str(tmp_path / "whole" / f"run-{key}.h5"))
+    assert not reference.settings.get("resumed_from_checkpoint")
+
+    store = str(tmp_path / "cut")
+    sd.sweep(points=[], store=store, processes=1, progress=False)  # an empty store with its manifest
+    from snowdem.sweep import _init_store
+
+    _init_store(store, [point])
+    import snowdem.experiment as ex
+
+    original = ex._write_checkpoint
+
+    def write_then_stop(*a, **k):  # the worker is stopped right after its first checkpoint
+        original(*a, **k)
+        raise KeyboardInterrupt
+
+    ex._write_checkpoint = write_then_stop
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            run_point(point, store)
+    finally:
+        ex._write_checkpoint = original
+    assert os.path.exists(os.path.join(store, f"run-{key}.checkpoint"))
+    assert 0.0 < run_fraction(store, key) < 1.0  # how far it got, from its progress file
+    pending = sd.load(store)
+    assert list(pending.status) == ["pending"] and 0.0 < pending.progress.iloc[0] < 1.0
+
+    df = sd.sweep(points=[point], store=store, processes=1, progress=False)
+    assert list(df.status) == ["done"]
+    resumed = sd.load(os.path.join(store, f"run-{key}.h5"))
+    assert resumed.settings["resumed_from_checkpoint"] is True
+    for k in reference.series:  # the same numbers as the run that was never stopped
+        assert np.array_equal(reference.series[k], resumed.series[k]), k
+    assert sorted(f for f in os.listdir(store) if f.startswith(f"run-{key}")) == [f"run-{key}.h5", f"run-{key}.xmf"]
+    assert run_fraction(store, key) == 1.0
+
+
+def test_stale_checkpoint_is_replaced_not_fatal(tmp_path):
+    point = _checkpointed_point()
+    key = _key(point)
+    store = str(tmp_path)
+    sd.sweep(points=[], store=store, processes=1, progress=False)
+    with open(os.path.join(store, f"run-{key}.checkpoint"), "wb") as f:
+        f.write(b"left by another snowdem")
+    df = sd.sweep(points=[point], store=store, processes=1, progress=False)
+    assert list(df.status) == ["done"], df.get("error")
+    r = sd.load(os.path.join(store, f"run-{key}.h5"))
+    assert not r.settings.get("resumed_from_checkpoint")
+    assert not os.path.exists(os.path.join(store, f"run-{key}.checkpoint"))

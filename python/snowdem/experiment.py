@@ -25,6 +25,11 @@ from .system import PHYSICS_SWITCHES, System, physics_dict, wall_material
 from .timescale import (QUASI_STATIC_INERTIAL_NUMBER, REFERENCE_STRESS, DEFAULT_BUDGET, choose_time_scaling,
                         inertial_number, physics_rules)
 
+class CheckpointError(ValueError):
+    """A checkpoint file that cannot resume this run: unreadable, damaged, or written by another
+    snowdem version or a run with other settings (a sweep then starts the run afresh)."""
+
+
 CHECKPOINT_FORMAT = "snowdem-compression-checkpoint"
 CHECKPOINT_VERSION = 1
 #: Cundall local damping of time-scaled runs. Off: measured, it biases the strength upwards
@@ -112,7 +117,7 @@ def _validate_arguments(mode, strain_rate, temperature_c, final_strain, record_e
         check_range(local_damping, "local_damping", 0.0, 1.0, hi_open=True)
     check_range(budget, "budget", 0.0, math.inf, "particle-steps")  # 0: always scale by the rule
     check_bool(strict, "strict")
-    if progress is not None:
+    if progress is not None and not callable(progress):
         check_bool(progress, "progress")
     if checkpoint is not None and not isinstance(checkpoint, (str, os.PathLike)):
         raise TypeError(f"checkpoint must be a file path (str or os.PathLike) or None, got {checkpoint!r}")
@@ -164,6 +169,8 @@ def compression_test(sample, mode="unconfined", strain_rate=4e-3, temperature_c=
       ramp_strain       the plate accelerates from rest over this strain (no start-up shock)
       local_damping     None: 0 in real time, SCALED_RUN_DAMPING when time-scaled
       strict            raise instead of warn when the scaling leaves its valid regime
+      progress          True / False: a progress bar (default: when stderr is a terminal); or a
+                        callable progress(strain, final_strain), called after every record
       checkpoint        path of a checkpoint file: written every `checkpoint_every` strain and
                         on Ctrl-C; if it exists (same settings), the run resumes from it
       max_particle_steps  a run estimated above this cost (grains x steps) is refused
@@ -245,13 +252,13 @@ def compression_test(sample, mode="unconfined", strain_rate=4e-3, temperature_c=
     if checkpoint is not None and os.path.exists(checkpoint):
         ck = _read_checkpoint(checkpoint)
         if ck["settings_key"] != _settings_key(settings):
-            raise ValueError(f"{checkpoint}: the checkpoint was written by a run with other settings; "
-                             "remove it or use another path")
+            raise CheckpointError(f"{checkpoint}: the checkpoint was written by a run with other settings; "
+                                  "remove it or use another path")
         try:
             system.load_state(ck["state"])
             loader.load_state(ck["loader_state"])
         except (ValueError, TypeError) as e:
-            raise ValueError(f"{checkpoint}: the checkpoint does not fit this run ({e})") from None
+            raise CheckpointError(f"{checkpoint}: the checkpoint does not fit this run ({e})") from None
         series, snapshots, peak = ck["series"], ck["snapshots"], tuple(ck["peak"])
         start_index, next_checkpoint = ck["next_target"], ck["next_checkpoint"]
         settings["resumed_from_checkpoint"] = True
@@ -282,13 +289,21 @@ def compression_test(sample, mode="unconfined", strain_rate=4e-3, temperature_c=
         series["inertial_number"].append(inertial_number(strain_rate * scaling.time_scale, grain_d,
                                                          max(s_top, 1.0)))
 
-    show = progress if progress is not None else sys.stderr.isatty()
+    # a callable is told the strain after every record (a sweep's worker, a notebook widget);
+    # otherwise a bar, by default when stderr is a terminal
+    report = progress if callable(progress) else None
+    if report is not None:
+        show = False
+    else:
+        show = progress if progress is not None else sys.stderr.isatty()
     bar = None
     if show:
         from tqdm.auto import tqdm
 
         bar = tqdm(total=final_strain, unit="strain", desc=f"{mode} {strain_rate:.0e} 1/s", leave=False)
-    idx = start_index
+    # targets whose record (and snapshot) is complete: a Ctrl-C may also fall after a record,
+    # e.g. while a checkpoint is written, and the resumed run must not record that target again
+    completed, completed_snapshots = start_index, len(snapshots)
     try:
         for idx in range(start_index, len(targets)):
             target = targets[idx]
@@ -299,9 +314,12 @@ def compression_test(sample, mode="unconfined", strain_rate=4e-3, temperature_c=
             record()
             if target in snap_set:
                 snapshots.append(_snapshot(system, loader))
+            completed, completed_snapshots = idx + 1, len(snapshots)
             if bar is not None:
                 bar.n = min(loader.strain, final_strain)
                 bar.refresh()
+            if report is not None:
+                report(min(loader.strain, final_strain), final_strain)
             if checkpoint is not None and loader.strain >= next_checkpoint and idx + 1 < len(targets):
                 next_checkpoint = loader.strain + checkpoint_every
                 _write_checkpoint(checkpoint, system, loader, settings, series, snapshots, peak, idx + 1,
@@ -309,8 +327,13 @@ def compression_test(sample, mode="unconfined", strain_rate=4e-3, temperature_c=
     except KeyboardInterrupt:
         if checkpoint is not None:
             # the engine stops between whole steps, so the state is consistent: save it with
-            # the records so far; the resumed run finishes the interrupted interval
-            _write_checkpoint(checkpoint, system, loader, settings, series, snapshots, peak, idx, next_checkpoint)
+            # the records of the completed targets (a record cut off half-way is dropped); the
+            # resumed run finishes the interrupted interval
+            for v in series.values():
+                del v[completed:]
+            del snapshots[completed_snapshots:]
+            _write_checkpoint(checkpoint, system, loader, settings, series, snapshots, peak, completed,
+                              next_checkpoint)
         raise
     finally:
         if bar is not None:
@@ -377,17 +400,17 @@ def _read_checkpoint(path):
         with open(path, "rb") as f:
             ck = pickle.load(f)
     except Exception as e:  # noqa: BLE001 - any unreadable file is reported the same way
-        raise ValueError(f"{path}: not a readable snowdem checkpoint ({type(e).__name__}: {e})") from None
+        raise CheckpointError(f"{path}: not a readable snowdem checkpoint ({type(e).__name__}: {e})") from None
     if not isinstance(ck, dict) or ck.get("format") != CHECKPOINT_FORMAT:
-        raise ValueError(f"{path}: not a snowdem compression-test checkpoint")
+        raise CheckpointError(f"{path}: not a snowdem compression-test checkpoint")
     if ck.get("version") != CHECKPOINT_VERSION or ck.get("snowdem_version") != _core.__version__:
-        raise ValueError(f"{path}: checkpoint from another snowdem version ({ck.get('snowdem_version')}); "
+        raise CheckpointError(f"{path}: checkpoint from another snowdem version ({ck.get('snowdem_version')}); "
                          f"this is {_core.__version__}")
     missing = [k for k in ("settings_key", "state", "state_sha256", "loader_state", "series", "snapshots", "peak",
                            "next_target", "next_checkpoint") if k not in ck]
     if missing:
-        raise ValueError(f"{path}: the checkpoint is incomplete (no {', '.join(missing)})")
+        raise CheckpointError(f"{path}: the checkpoint is incomplete (no {', '.join(missing)})")
     state = ck.get("state")
     if not isinstance(state, bytes) or hashlib.sha256(state).hexdigest() != ck.get("state_sha256"):
-        raise ValueError(f"{path}: the checkpoint is damaged (its state does not match its checksum)")
+        raise CheckpointError(f"{path}: the checkpoint is damaged (its state does not match its checksum)")
     return ck

@@ -4,8 +4,11 @@ Each run is one process (local pool by default) or one Dask task when a
 `dask.distributed.Client` is given -- a LocalCluster, or a cluster from dask-jobqueue on
 SLURM/PBS (docs/sweeps.md); nothing else changes. Every finished run is written at once to its
 own HDF5 file in the store directory (atomically), so an interrupted sweep resumes where it
-stopped: runs whose file exists are not run again. A run that fails records its error in the
-store and the others go on.
+stopped: runs whose file exists are not run again, and a run cut off half-way resumes from its
+checkpoint in the store (written every 1 % strain, `run-KEY.checkpoint`). While a run goes on,
+its worker keeps `run-KEY.progress.json` (the strain reached), from which the sweep's bar
+advances by fractions of runs. A run that fails records its error in the store and the others
+go on.
 """
 from dataclasses import dataclass
 import hashlib
@@ -21,6 +24,7 @@ from . import _core
 from .sample import SampleSpec
 
 STORE_FORMAT = "snowdem-sweep"
+POLL_SECONDS = 5.0  # how often a running sweep's bar reads its runs' progress files
 
 
 def _key(point):
@@ -138,14 +142,57 @@ def sweep_points(specs, strain_rates, temperatures_c, modes=("unconfined",), **c
     return out
 
 
-def run_point(point, store):
-    """Run one point (in a worker): generate (or reuse) its sample, run the test, write the
-    result file. Returns the row for the DataFrame. Errors are returned, not raised."""
-    from .experiment import compression_test
+def _paths(store, key):
+    return {"result": os.path.join(store, f"run-{key}.h5"), "checkpoint": os.path.join(store, f"run-{key}.checkpoint"),
+            "progress": os.path.join(store, f"run-{key}.progress.json")}
+
+
+class _ProgressFile:
+    """The strain a running point has reached, written to the store at most every few seconds."""
+
+    INTERVAL = 2.0  # s
+
+    def __init__(self, path, also=None):
+        self.path, self.also, self.last = path, also, -1e300
+
+    def __call__(self, strain, final_strain):
+        if self.also is not None:
+            self.also(strain, final_strain)
+        now = time.monotonic()
+        if now - self.last < self.INTERVAL and strain < final_strain:
+            return
+        self.last = now
+        from .store import atomic_write
+
+        text = json.dumps({"strain": float(strain), "final_strain": float(final_strain), "time": time.time()})
+        atomic_write(self.path, lambda f: f.write(text), "progress record", mode="w")
+
+
+def run_fraction(store, key):
+    """How far a point of a sweep store has got: 1 when finished, the strain reached over the
+    final strain while it runs, 0 when not started (or unknown)."""
+    paths = _paths(store, key)
+    if os.path.exists(paths["result"]):
+        return 1.0
+    try:
+        with open(paths["progress"]) as f:
+            p = json.load(f)
+        return min(1.0, max(0.0, float(p["strain"]) / float(p["final_strain"])))
+    except (OSError, ValueError, KeyError, TypeError, ZeroDivisionError):
+        return 0.0
+
+
+def run_point(point, store, on_progress=None):
+    """Run one point (in a worker): generate (or reuse) its sample, run the test -- resuming from
+    its checkpoint in the store if an earlier attempt was cut off -- and write the result file.
+    Returns the row for the DataFrame. Errors are returned, not raised. on_progress(strain,
+    final_strain): called after every record (an in-process caller's bar)."""
+    from .experiment import CheckpointError, compression_test
     from .generate import generate_sample
     from .store import load_sample, save_result, save_sample
 
     key = _key(point)
+    paths = _paths(store, key)
     t0 = time.perf_counter()
     try:
         spec = SampleSpec.from_dict(point["spec"])
@@ -156,18 +203,36 @@ def run_point(point, store):
             sample = generate_sample(spec, threads=point.get("threads", 1))
             save_sample(sample, sample_path)
         kwargs = {k: v for k, v in point.items() if k not in ("spec", "threads", "progress")}
-        res = compression_test(sample, progress=False, threads=point.get("threads", 1), **kwargs)
-        path = os.path.join(store, f"run-{key}.h5")
-        save_result(res, path)
+        kwargs.setdefault("checkpoint", paths["checkpoint"])
+        report = _ProgressFile(paths["progress"], on_progress)
+
+        def attempt():
+            return compression_test(sample, progress=report, threads=point.get("threads", 1), **kwargs)
+
+        try:
+            res = attempt()
+        except CheckpointError:
+            # left by another snowdem version or build, or damaged: start the run afresh
+            os.remove(kwargs["checkpoint"])
+            res = attempt()
+        save_result(res, paths["result"])
+        _remove(paths["progress"])  # (a run cut off keeps it: how far it got)
         return _row(point, key, res, time.perf_counter() - t0)
     except Exception as e:  # noqa: BLE001 - a failing point is recorded, the sweep goes on
         from .store import atomic_write
+
+        _remove(paths["progress"])
 
         err = {"key": key, "point": point, "error": f"{type(e).__name__}: {e}", "traceback": traceback.format_exc()}
         text = json.dumps(err, indent=1, default=str)
         atomic_write(os.path.join(store, f"run-{key}.error.json"), lambda f: f.write(text), "error record", mode="w")
         return {"key": key, **_flat(point), "status": "failed", "error": err["error"],
                 "wall_time": time.perf_counter() - t0}
+
+
+def _remove(path):
+    if os.path.exists(path):
+        os.remove(path)
 
 
 def _flat(point):
@@ -246,31 +311,52 @@ def sweep(specs=None, strain_rates=(4e-3,), temperatures_c=(-10.0,), modes=("unc
         from tqdm.auto import tqdm
 
         bar = tqdm(total=len(points), initial=len(points) - len(todo), desc="sweep", unit="run")
+    done_before = len(points) - len(todo)
+    running = [_key(p) for p in todo]
+
+    def show_progress(finished):
+        # finished runs plus the fractions the running ones have reached (their progress files)
+        if bar:
+            partial = sum(run_fraction(store, k) for k in running) if len(running) > 0 else 0.0
+            bar.n = round(min(len(points), done_before + finished + partial), 2)
+            bar.refresh()
+
     try:
         if client is not None:
-            futures = [client.submit(run_point, p, store, pure=False) for p in todo]
-            from dask.distributed import as_completed
+            from dask.distributed import wait
 
-            for fut in as_completed(futures):
-                rows.append(fut.result())
-                if bar:
-                    bar.update(1)
+            pending = {client.submit(run_point, p, store, pure=False): _key(p) for p in todo}
+            while pending:
+                finished, _ = wait(list(pending), timeout=POLL_SECONDS, return_when="FIRST_COMPLETED")
+                for fut in finished:
+                    rows.append(fut.result())
+                    running.remove(pending.pop(fut))
+                show_progress(len(rows))
         elif (processes or os.cpu_count() or 1) > 1 and len(todo) > 1:
-            from concurrent.futures import ProcessPoolExecutor, as_completed as done
+            from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
             import multiprocessing
 
             ctx = multiprocessing.get_context("spawn")
             with ProcessPoolExecutor(max_workers=processes or os.cpu_count(), mp_context=ctx) as ex:
-                futs = [ex.submit(run_point, p, store) for p in todo]
-                for fut in done(futs):
-                    rows.append(fut.result())
-                    if bar:
-                        bar.update(1)
+                pending = {ex.submit(run_point, p, store): _key(p) for p in todo}
+                while pending:
+                    finished, _ = wait(list(pending), timeout=POLL_SECONDS, return_when=FIRST_COMPLETED)
+                    for fut in finished:
+                        rows.append(fut.result())
+                        running.remove(pending.pop(fut))
+                    show_progress(len(rows))
         else:
             for p in todo:
-                rows.append(run_point(p, store))
-                if bar:
-                    bar.update(1)
+                k = len(rows)
+
+                def inline(strain, final_strain, k=k):
+                    if bar:
+                        bar.n = round(done_before + k + min(1.0, strain / final_strain), 2)
+                        bar.refresh()
+
+                rows.append(run_point(p, store, on_progress=inline))
+                running.remove(_key(p))
+                show_progress(len(rows))
     finally:
         if bar:
             bar.close()
@@ -286,7 +372,8 @@ def _tty():
 
 def load_sweep(store, keys=None, results=False):
     """The DataFrame of a sweep store (all its points, or those with the given keys): finished
-    runs with their numbers, failed ones with their error, missing ones as 'pending'."""
+    runs with their numbers, failed ones with their error, missing ones as 'pending' -- with
+    `progress`, the fraction of the final strain a running (or cut-off) run has reached."""
     import pandas as pd
 
     from .store import load_result
@@ -311,6 +398,6 @@ def load_sweep(store, keys=None, results=False):
                 err = f"(unreadable error record {errp}: {type(e).__name__}: {e})"
             row = {"key": key, **_flat(point), "status": "failed", "error": err}
         else:
-            row = {"key": key, **_flat(point), "status": "pending"}
+            row = {"key": key, **_flat(point), "status": "pending", "progress": run_fraction(store, key)}
         rows.append(row)
     return pd.DataFrame(rows)
