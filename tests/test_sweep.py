@@ -77,8 +77,12 @@ def test_store_round_trip_and_xdmf(local):
     assert len(full) == 2 and set(full.status) == {"done"}
 
 
-def test_dask_local_cluster_gives_identical_numbers(local, tmp_path):
+def test_dask_local_cluster_gives_identical_numbers(local, tmp_path, monkeypatch):
     distributed = pytest.importorskip("dask.distributed")
+    import importlib
+
+    sweep_module = importlib.import_module("snowdem.sweep")  # (sd.sweep is the function)
+    monkeypatch.setattr(sweep_module, "POLL_SECONDS", 0.01)  # the progress polls time out, runs go on
     store, df = local
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cl, \
             distributed.Client(cl) as client:

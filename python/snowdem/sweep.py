@@ -327,7 +327,10 @@ def sweep(specs=None, strain_rates=(4e-3,), temperatures_c=(-10.0,), modes=("unc
 
             pending = {client.submit(run_point, p, store, pure=False): _key(p) for p in todo}
             while pending:
-                finished, _ = wait(list(pending), timeout=POLL_SECONDS, return_when="FIRST_COMPLETED")
+                try:
+                    finished, _ = wait(list(pending), timeout=POLL_SECONDS, return_when="FIRST_COMPLETED")
+                except TimeoutError:  # (Dask raises where concurrent.futures returns none done)
+                    finished = []
                 for fut in finished:
                     rows.append(fut.result())
                     running.remove(pending.pop(fut))
