@@ -103,8 +103,9 @@ class BrittleOnsetAtLowDensity(Case):
                  "bonds as a whole (difference > 0)")
     known_deviation = ("quick level: the first quarter of the broken bonds sit in denser cells (439 vs 426 kg/m3 "
                        "Voronoi density; 462 vs 440 with the sample of the previous build). The 147-grain sample "
-                       "has no height gradient of density like the paper's deposited samples (Fig. 3); the full "
-                       "level is not run yet")
+                       "has no height gradient of density like the paper's deposited samples (Fig. 3). Full level "
+                       "(the paper's 408 sample, 4e-2 1/s, -2 C) the same: the first 204 broken bonds sit at 474 "
+                       "vs 444 kg/m3 over all bonds (+30), so failure starts in the denser cells there too")
 
     def points(self, level):
         return BrittleSawtooth().points(level)
@@ -387,9 +388,10 @@ class SecondBrittlenessTransition(Case):
                        "yield keeps falling (x0.93; sample by sample x0.85, 1.02, 0.93, 0.99) instead of rising: "
                        "no transition at 5e-2 1/s. The model's brittle strength rises with falling rate only in "
                        "the transition (yield_vs_rate: maximum at 4e-4 1/s at -10 C), a decade or more below the "
-                       "paper's 5e-2 1/s. Not run at the full level; its yield_vs_rate runs (-10 C, not -7.5) "
-                       "give 59, 38, 41 kPa at 4, 4e-2, 4e-3 1/s: a small rise below 5e-2 1/s, but a fall of "
-                       "x0.65 above it")
+                       "paper's 5e-2 1/s. Full level (the paper's 408 sample, one seed): 58.6, 43.2, 39.2, 46.0 "
+                       "kPa -- now the yield rises below 5e-2 1/s (x1.17 from 4e-2 to 4e-3) as found, but it is "
+                       "not flat above: it falls by x0.74 and x0.91 over the decades from 4 to 4e-2 1/s (as in "
+                       "yield_vs_rate at -10 C: 59, 38, 41 kPa at 4, 4e-2, 4e-3 1/s)")
 
     @staticmethod
     def seeds(level):
