@@ -25,6 +25,7 @@ from .system import PHYSICS_SWITCHES, System, physics_dict, wall_material
 from .timescale import (QUASI_STATIC_INERTIAL_NUMBER, REFERENCE_STRESS, DEFAULT_BUDGET, choose_time_scaling,
                         inertial_number, physics_rules)
 
+
 class CheckpointError(ValueError):
     """A checkpoint file that cannot resume this run: unreadable, damaged, or written by another
     snowdem version or a run with other settings (a sweep then starts the run afresh)."""
@@ -405,7 +406,7 @@ def _read_checkpoint(path):
         raise CheckpointError(f"{path}: not a snowdem compression-test checkpoint")
     if ck.get("version") != CHECKPOINT_VERSION or ck.get("snowdem_version") != _core.__version__:
         raise CheckpointError(f"{path}: checkpoint from another snowdem version ({ck.get('snowdem_version')}); "
-                         f"this is {_core.__version__}")
+                              f"this is {_core.__version__}")
     missing = [k for k in ("settings_key", "state", "state_sha256", "loader_state", "series", "snapshots", "peak",
                            "next_target", "next_checkpoint") if k not in ck]
     if missing:

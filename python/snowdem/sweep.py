@@ -323,14 +323,16 @@ def sweep(specs=None, strain_rates=(4e-3,), temperatures_c=(-10.0,), modes=("unc
 
     try:
         if client is not None:
+            import asyncio
+
             from dask.distributed import wait
 
             pending = {client.submit(run_point, p, store, pure=False): _key(p) for p in todo}
             while pending:
                 try:
                     finished, _ = wait(list(pending), timeout=POLL_SECONDS, return_when="FIRST_COMPLETED")
-                except TimeoutError:  # (Dask raises where concurrent.futures returns none done)
-                    finished = []
+                except (TimeoutError, asyncio.TimeoutError):  # Dask raises where concurrent.futures
+                    finished = []  # returns none done (asyncio's is not the builtin one before 3.11)
                 for fut in finished:
                     rows.append(fut.result())
                     running.remove(pending.pop(fut))
