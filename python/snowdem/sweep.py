@@ -148,7 +148,8 @@ def _paths(store, key):
 
 
 class _ProgressFile:
-    """The strain a running point has reached, written to the store at most every few seconds."""
+    """The strain a running point has reached, written to the store at most every few seconds
+    (an estimate for the bar: unlike results and checkpoints, it need not survive a crash whole)."""
 
     INTERVAL = 2.0  # s
 
@@ -162,10 +163,10 @@ class _ProgressFile:
         if now - self.last < self.INTERVAL and strain < final_strain:
             return
         self.last = now
-        from .store import atomic_write
-
-        text = json.dumps({"strain": float(strain), "final_strain": float(final_strain), "time": time.time()})
-        atomic_write(self.path, lambda f: f.write(text), "progress record", mode="w")
+        # written in place, not through a temporary file: a record torn by a kill reads as "not
+        # known" (run_fraction), and a killed writer leaves no temporary in the store
+        with open(self.path, "w") as f:
+            json.dump({"strain": float(strain), "final_strain": float(final_strain), "time": time.time()}, f)
 
 
 def run_fraction(store, key):
