@@ -106,10 +106,9 @@ def test_cut_off_point_resumes_from_its_checkpoint(tmp_path):
     assert not reference.settings.get("resumed_from_checkpoint")
 
     store = str(tmp_path / "cut")
-    sd.sweep(points=[], store=store, processes=1, progress=False)  # an empty store with its manifest
     from snowdem.sweep import _init_store
 
-    _init_store(store, [point])
+    _init_store(store, [point])  # the store and its manifest, as sweep makes them before any run
     import snowdem.experiment as ex
 
     original = ex._write_checkpoint
@@ -143,7 +142,6 @@ def test_stale_checkpoint_is_replaced_not_fatal(tmp_path):
     point = _checkpointed_point()
     key = _key(point)
     store = str(tmp_path)
-    sd.sweep(points=[], store=store, processes=1, progress=False)
     with open(os.path.join(store, f"run-{key}.checkpoint"), "wb") as f:
         f.write(b"left by another snowdem")
     df = sd.sweep(points=[point], store=store, processes=1, progress=False)
