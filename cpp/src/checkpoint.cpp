@@ -208,6 +208,7 @@ void System::load_state_(const std::string& full) {
   bonds_ = std::move(bonds);
   bond_history_ = std::move(bond_history);
   walls_ = std::move(walls);
+  wall_slots_valid_ = false;
   rebuild_bond_topology_();
   reset_pair_slots_();
 }

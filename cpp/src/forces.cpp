@@ -73,7 +73,7 @@ void System::pair_forces_() {
 
 // A pair's slots hold its force and torques while it touches and zeros otherwise; pair_live_
 // says which (1: the slots may hold a force), so that the many pairs of the Verlet list that do
-// not touch cost neither stores here nor loads in gather_. A pair whose history says touching
+// not touch cost neither stores here nor loads in the gather. A pair whose history says touching
 // and not bonded is always live: a pair that is not live and apart needs no look at its history.
 void System::reset_pair_slots_() {
   pair_F_.assign(nl_.size(), Vec3::Zero());
@@ -93,91 +93,185 @@ void System::clear_pair_slots_(std::size_t k) {
   pair_live_[k] = 0;
 }
 
+// One wall's contacts, inside the parallel region of walls_and_gather_ (an orphaned loop that
+// does not wait: each wall writes only its own slots).
 template <ContactLawKind L>
-void System::wall_forces_(Wall& wall) {
+void System::wall_forces_(Wall& wall, Dissipation& dis) {
   const std::size_t nc = wall.candidates.size();
   const double dt = dt_;
-  // per-candidate slots, summed in candidate order: the wall's force and work do not depend
-  // on the number of threads
-  wall.slot_force.assign(nc, Vec3::Zero());
-  std::vector<Dissipation> tl(nthreads_);
-#pragma omp parallel num_threads(nthreads_)
-  {
-    Dissipation dis;
-#pragma omp for schedule(static)
-    for (std::size_t c = 0; c < nc; ++c) {
-      const std::uint32_t i = wall.candidates[c];
-      ContactHistory& h = wall.hist[i];
-      double ov, lever;
-      ContactKinematics kin;
-      wall_geometry(wall, st_.pos[i], st_.radius[i], ov, kin.n, lever);
-      if (ov <= 0.0 && !(h.flags & ContactHistory::kTouching)) continue;
-      kin.overlap = ov;
-      // the wall is "grain j": contact point velocity of the wall minus the grain's
-      kin.vrel = wall.velocity - (st_.vel[i] + st_.angvel[i].cross(lever * kin.n));
-      kin.R_eff = st_.radius[i];
-      kin.m_eff = st_.mass[i];
-      Vec3 F;
-      if (contact_force<L>(wall.law, kin, dt, h, F, dis)) {
-        st_.force[i] += F;
-        st_.torque[i] += lever * kin.n.cross(F);
-        wall.slot_force[c] = F;
-      }
+  Vec3* F_slot = wall_F_.data() + wall.slot_begin;
+  Vec3* T_slot = wall_T_.data() + wall.slot_begin;
+  std::uint8_t* live = wall_live_.data() + wall.slot_begin;
+#pragma omp for schedule(static) nowait
+  for (std::size_t c = 0; c < nc; ++c) {
+    const std::uint32_t i = wall.candidates[c];
+    ContactHistory& h = wall.hist[i];
+    live[c] = 0;
+    double ov, lever;
+    ContactKinematics kin;
+    wall_geometry(wall, st_.pos[i], st_.radius[i], ov, kin.n, lever);
+    if (ov <= 0.0 && !(h.flags & ContactHistory::kTouching)) continue;
+    kin.overlap = ov;
+    // the wall is "grain j": contact point velocity of the wall minus the grain's
+    kin.vrel = wall.velocity - (st_.vel[i] + st_.angvel[i].cross(lever * kin.n));
+    kin.R_eff = st_.radius[i];
+    kin.m_eff = st_.mass[i];
+    Vec3 F;
+    if (contact_force<L>(wall.law, kin, dt, h, F, dis)) {
+      F_slot[c] = F;
+      T_slot[c] = lever * kin.n.cross(F);
+      live[c] = 1;
     }
-    tl[thread_id()] = dis;
-  }
-  Vec3 on_grains = Vec3::Zero();
-  for (std::size_t c = 0; c < nc; ++c) on_grains += wall.slot_force[c];
-  wall.force = -on_grains;
-  const double work = on_grains.dot(wall.velocity) * dt;  // work of the wall on the grains
-  wall.work += work;
-  ledger_.wall_work += work;
-  for (const Dissipation& d : tl) {
-    ledger_.friction += d.friction;
-    ledger_.plastic += d.plastic;
-    ledger_.contact_damping += d.damping;
   }
 }
 
-// Sum each grain's interaction slots in a fixed order (pairs as first grain, as second
-// grain, then bonds likewise), add gravity.
-void System::gather_() {
+// Each grain's slots in wall order, and each wall's first slot: rebuilt whenever the
+// candidate lists change (neighbour builds, walls added or removed, checkpoints restored).
+void System::index_wall_slots_() {
   const std::size_t n = st_.n;
+  std::size_t total = 0;
+  for (Wall& w : walls_) {
+    w.slot_begin = total;
+    total += w.candidates.size();
+  }
+  wall_F_.assign(total, Vec3::Zero());
+  wall_T_.assign(total, Vec3::Zero());
+  wall_live_.assign(total, 0);
+  std::vector<std::uint32_t>& first = wall_slots_.first;
+  first.assign(n + 1, 0);
+  for (const Wall& w : walls_)
+    for (std::uint32_t i : w.candidates) ++first[i + 1];
+  for (std::size_t i = 0; i < n; ++i) first[i + 1] += first[i];
+  wall_slots_.items.resize(total);
+  std::vector<std::uint32_t> fill(first.begin(), first.end() - 1);
+  for (const Wall& w : walls_)  // walls in order: a grain's slots come in wall order
+    for (std::size_t c = 0; c < w.candidates.size(); ++c)
+      wall_slots_.items[fill[w.candidates[c]]++] = static_cast<std::uint32_t>(w.slot_begin + c);
+  wall_slots_valid_ = true;
+}
+
+// The walls' contacts, then each grain's sum of its slots in a fixed order (pairs as first
+// grain, as second grain, bonds likewise, walls in wall order) with gravity, Cundall damping
+// and -- in a step -- the second half kick: one parallel region, where these were one per wall
+// and three more (a short step is dominated by the regions' start and end).
+void System::walls_and_gather_(Kick* kick) {
+  if (!wall_slots_valid_) index_wall_slots_();
+  const std::size_t n = st_.n, nw = walls_.size();
   const Vec3 g = cfg_.gravity;
   const bool rot = cfg_.physics.rotation;
   const std::uint8_t* live = pair_live_.data();
-#pragma omp parallel for schedule(static) num_threads(nthreads_)
-  for (std::size_t p = 0; p < n; ++p) {
-    Vec3 F = st_.mass[p] * g + st_.ext_force[p];
-    Vec3 T = st_.ext_torque[p];
-    // pairs whose slots hold zeros add nothing: one byte read instead of two slots
-    for (std::uint32_t k = nl_.first[p]; k < nl_.first[p + 1]; ++k) {
-      if (!live[k]) continue;
-      F += pair_F_[k];
-      T += pair_Ti_[k];
+  const std::uint8_t* wlive = wall_live_.data();
+  // Cundall's local non-viscous damping: each force component is reduced by a fraction of its
+  // magnitude against the grain's velocity. Rate independent, so it does not bias the
+  // quasi-static path; off by default (verification cases are undamped).
+  const double a = cfg_.local_damping;
+  const double dt = dt_;
+  const double h = kick ? kick->h : 0.0;
+  wall_dissipation_.assign(nw * static_cast<std::size_t>(nthreads_), Dissipation());
+  // raw pointers, so that the stores through them do not make the compiler reload every
+  // array's address from the System at each grain
+  Vec3* __restrict force = st_.force.data();
+  Vec3* __restrict torque = st_.torque.data();
+  Vec3* __restrict vel = st_.vel.data();
+  Vec3* __restrict spin = st_.angvel.data();
+  const Vec3* __restrict pos = st_.pos.data();
+  const double* __restrict mass = st_.mass.data();
+  const double* __restrict inv_m = st_.inv_mass.data();
+  const double* __restrict inv_I = st_.inv_inertia.data();
+  double diss = 0.0, vmax2 = 0.0;
+  int bad = 0;
+#pragma omp parallel num_threads(nthreads_)
+  {
+    const std::size_t t = static_cast<std::size_t>(thread_id());
+    for (std::size_t k = 0; k < nw; ++k) {
+      Wall& w = walls_[k];
+      Dissipation& dis = wall_dissipation_[k * static_cast<std::size_t>(nthreads_) + t];
+      if (w.law.kind == ContactLawKind::Hertz) wall_forces_<ContactLawKind::Hertz>(w, dis);
+      else wall_forces_<ContactLawKind::Ice>(w, dis);
     }
-    for (std::uint32_t a = nl_.as_second.first[p]; a < nl_.as_second.first[p + 1]; ++a) {
-      const std::uint32_t k = nl_.as_second.items[a];
-      if (!live[k]) continue;
-      F -= pair_F_[k];
-      T += pair_Tj_[k];
+#pragma omp barrier
+#pragma omp for schedule(static) reduction(+ : diss, bad) reduction(max : vmax2)
+    for (std::size_t p = 0; p < n; ++p) {
+      Vec3 F = mass[p] * g + st_.ext_force[p];
+      Vec3 T = st_.ext_torque[p];
+      // pairs whose slots hold zeros add nothing: one byte read instead of two slots
+      for (std::uint32_t k = nl_.first[p]; k < nl_.first[p + 1]; ++k) {
+        if (!live[k]) continue;
+        F += pair_F_[k];
+        T += pair_Ti_[k];
+      }
+      for (std::uint32_t q = nl_.as_second.first[p]; q < nl_.as_second.first[p + 1]; ++q) {
+        const std::uint32_t k = nl_.as_second.items[q];
+        if (!live[k]) continue;
+        F -= pair_F_[k];
+        T += pair_Tj_[k];
+      }
+      for (std::uint32_t q = bond_first_.first[p]; q < bond_first_.first[p + 1]; ++q) {
+        const std::uint32_t b = bond_first_.items[q];
+        F += bond_F_[b];
+        T += bond_Ti_[b];
+      }
+      for (std::uint32_t q = bond_second_.first[p]; q < bond_second_.first[p + 1]; ++q) {
+        const std::uint32_t b = bond_second_.items[q];
+        F -= bond_F_[b];
+        T += bond_Tj_[b];
+      }
+      for (std::uint32_t q = wall_slots_.first[p]; q < wall_slots_.first[p + 1]; ++q) {
+        const std::uint32_t s = wall_slots_.items[q];
+        if (!wlive[s]) continue;
+        F += wall_F_[s];
+        T += wall_T_[s];
+      }
+      if (!rot) T.setZero();
+      if (a > 0.0) {
+        const Vec3& v = vel[p];
+        const Vec3& wv = spin[p];
+        for (int c = 0; c < 3; ++c) {
+          const double f = F[c];
+          const double df = a * std::fabs(f) * (v[c] > 0.0 ? 1.0 : (v[c] < 0.0 ? -1.0 : 0.0));
+          F[c] = f - df;
+          diss += df * v[c] * dt;
+          const double tq = T[c];
+          const double dtq = a * std::fabs(tq) * (wv[c] > 0.0 ? 1.0 : (wv[c] < 0.0 ? -1.0 : 0.0));
+          T[c] = tq - dtq;
+          diss += dtq * wv[c] * dt;
+        }
+      }
+      force[p] = F;
+      torque[p] = T;
+      if (kick) {
+        vel[p] += h * inv_m[p] * F;
+        if (rot) spin[p] += h * inv_I[p] * T;
+        const double v2 = vel[p].squaredNorm();
+        if (!(std::isfinite(v2) && all_finite(pos[p]) && std::isfinite(spin[p].squaredNorm()))) ++bad;
+        if (v2 > vmax2) vmax2 = v2;
+      }
     }
-    for (std::uint32_t a = bond_first_.first[p]; a < bond_first_.first[p + 1]; ++a) {
-      const std::uint32_t b = bond_first_.items[a];
-      F += bond_F_[b];
-      T += bond_Ti_[b];
+  }
+  for (std::size_t k = 0; k < nw; ++k) {
+    Wall& w = walls_[k];
+    Vec3 on_grains = Vec3::Zero();
+    for (std::size_t c = 0; c < w.candidates.size(); ++c)
+      if (wlive[w.slot_begin + c]) on_grains += wall_F_[w.slot_begin + c];
+    w.force = -on_grains;
+    const double work = on_grains.dot(w.velocity) * dt;  // work of the wall on the grains
+    w.work += work;
+    ledger_.wall_work += work;
+    for (int t = 0; t < nthreads_; ++t) {
+      const Dissipation& d = wall_dissipation_[k * static_cast<std::size_t>(nthreads_) + t];
+      ledger_.friction += d.friction;
+      ledger_.plastic += d.plastic;
+      ledger_.contact_damping += d.damping;
     }
-    for (std::uint32_t a = bond_second_.first[p]; a < bond_second_.first[p + 1]; ++a) {
-      const std::uint32_t b = bond_second_.items[a];
-      F -= bond_F_[b];
-      T += bond_Tj_[b];
-    }
-    st_.force[p] = F;
-    st_.torque[p] = rot ? T : Vec3::Zero();
+  }
+  if (a > 0.0) ledger_.global_damping += diss;
+  if (kick) {
+    kick->vmax2 = vmax2;
+    kick->bad = bad;
   }
 }
 
-void System::compute_forces_() {
+void System::compute_forces_(Kick* kick) {
   if (pair_law_.kind == ContactLawKind::Hertz) {
     pair_forces_<ContactLawKind::Hertz>();
     bond_forces_<ContactLawKind::Hertz>();
@@ -186,38 +280,7 @@ void System::compute_forces_() {
     bond_forces_<ContactLawKind::Ice>();
   }
   if (cfg_.physics.bond_formation && dt_ > 0.0) form_bonds_();
-  gather_();
-  for (Wall& w : walls_) {
-    if (w.law.kind == ContactLawKind::Hertz) wall_forces_<ContactLawKind::Hertz>(w);
-    else wall_forces_<ContactLawKind::Ice>(w);
-  }
-  if (!cfg_.physics.rotation)
-    for (std::size_t i = 0; i < st_.n; ++i) st_.torque[i].setZero();
-  // Cundall's local non-viscous damping: each force component is reduced by a fraction of its
-  // magnitude against the grain's velocity. Rate independent, so it does not bias the
-  // quasi-static path; off by default (verification cases are undamped).
-  const double a = cfg_.local_damping;
-  if (a > 0.0) {
-    double diss = 0.0;
-    const std::size_t n = st_.n;
-    const double dt = dt_;
-#pragma omp parallel for schedule(static) num_threads(nthreads_) reduction(+ : diss)
-    for (std::size_t i = 0; i < n; ++i) {
-      for (int c = 0; c < 3; ++c) {
-        const double v = st_.vel[i][c];
-        const double f = st_.force[i][c];
-        const double df = a * std::fabs(f) * (v > 0.0 ? 1.0 : (v < 0.0 ? -1.0 : 0.0));
-        st_.force[i][c] = f - df;
-        diss += df * v * dt;
-        const double wv = st_.angvel[i][c];
-        const double t = st_.torque[i][c];
-        const double dtq = a * std::fabs(t) * (wv > 0.0 ? 1.0 : (wv < 0.0 ? -1.0 : 0.0));
-        st_.torque[i][c] = t - dtq;
-        diss += dtq * wv * dt;
-      }
-    }
-    ledger_.global_damping += diss;
-  }
+  walls_and_gather_(kick);
 }
 
 // Lasting contacts (flagged by the pair kernel) sinter into bonds. The new bond starts with

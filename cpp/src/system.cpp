@@ -670,6 +670,7 @@ bool System::needs_rebuild_(double dmax) const {
 void System::rebuild_neighbors() {
   nl_.build(st_.pos, st_.radius, skin_, bond_exclusion_, nthreads_);
   reset_pair_slots_();
+  wall_slots_valid_ = false;  // the candidates change below
   for (Wall& w : walls_) {
     w.displacement.setZero();
     w.candidates.clear();
@@ -757,33 +758,14 @@ void System::step() {
   }
   if (needs_rebuild_(std::sqrt(disp2))) rebuild_neighbors();
 
-  compute_forces_();
-
-  // second half kick, health
-  double vmax2 = 0.0;
-  int bad = 0;
-#pragma omp parallel num_threads(nthreads_)
-  {
-    Vec3* __restrict vel = st_.vel.data();
-    Vec3* __restrict w = st_.angvel.data();
-    const Vec3* __restrict pos = st_.pos.data();
-    const Vec3* __restrict F = st_.force.data();
-    const Vec3* __restrict torque = st_.torque.data();
-    const double* __restrict inv_m = st_.inv_mass.data();
-    const double* __restrict inv_I = st_.inv_inertia.data();
-#pragma omp for schedule(static) reduction(max : vmax2) reduction(+ : bad)
-    for (std::size_t i = 0; i < n; ++i) {
-      vel[i] += h * inv_m[i] * F[i];
-      if (rot) w[i] += h * inv_I[i] * torque[i];
-      const double v2 = vel[i].squaredNorm();
-      if (!(std::isfinite(v2) && all_finite(pos[i]) && std::isfinite(w[i].squaredNorm()))) ++bad;
-      if (v2 > vmax2) vmax2 = v2;
-    }
-  }
+  // forces, then the second half kick and the health figures, in the gather's pass
+  Kick kick;
+  kick.h = h;
+  compute_forces_(&kick);
   ++step_;
   time_ += dt_;
   physical_time_ += dt_ * time_scale_;
-  check_health_(vmax2, bad == 0);
+  check_health_(kick.vmax2, kick.bad == 0);
   if (step_ % cfg_.energy_check_interval == 0) {
     check_energy_();
     if (cfg_.physics.bond_aging || (cfg_.physics.sintering_growth && cfg_.physics.creep)) refresh_stability_();
@@ -865,6 +847,7 @@ std::size_t System::memory_bytes() const {
   b += bytes(pair_F_) + bytes(pair_Ti_) + bytes(pair_Tj_) + bytes(pair_live_);
   b += bytes(bond_F_) + bytes(bond_Ti_) + bytes(bond_Tj_);
   b += bytes(bond_mode_);
+  b += bytes(wall_F_) + bytes(wall_T_) + bytes(wall_live_) + bytes(wall_slots_) + bytes(wall_dissipation_);
   for (const Wall& w : walls_) b += bytes(w.hist) + bytes(w.candidates);
   return b;
 }

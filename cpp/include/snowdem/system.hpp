@@ -200,12 +200,19 @@ class System {
   void select_bond_kernel_();
   BondKernelFn active_bond_kernel_() const;
   bool needs_rebuild_(double max_displacement) const;  // since the last neighbour build
-  void compute_forces_();
+  // The grains' second half kick and its health figures, when compute_forces_ does it (step).
+  struct Kick {
+    double h = 0.0;      // half time step
+    double vmax2 = 0.0;  // largest squared speed after the kick
+    int bad = 0;         // grains with a non-finite position, velocity or spin
+  };
+  void compute_forces_(Kick* kick = nullptr);
   void evaluate_forces_();
   template <ContactLawKind L> void pair_forces_();
   template <ContactLawKind L> void bond_forces_();
-  template <ContactLawKind L> void wall_forces_(Wall& w);
-  void gather_();
+  template <ContactLawKind L> void wall_forces_(Wall& w, Dissipation& dis);
+  void walls_and_gather_(Kick* kick);
+  void index_wall_slots_();
   void reset_pair_slots_();
   void clear_pair_slots_(std::size_t k);
   void form_bonds_();
@@ -229,6 +236,14 @@ class System {
   std::vector<Vec3> pair_F_, pair_Ti_, pair_Tj_;
   std::vector<std::uint8_t> pair_live_;  // 1: the pair's slots hold a force (else zeros)
   std::vector<Vec3> bond_F_, bond_Ti_, bond_Tj_;
+  // the walls' candidate grains' force and torque slots (all walls, wall after wall; Wall::slot_begin),
+  // 1 where a slot holds a force, and each grain's slots in wall order (for the gather). Rebuilt
+  // with the candidate lists (index_wall_slots_, when wall_slots_valid_ is false).
+  std::vector<Vec3> wall_F_, wall_T_;
+  std::vector<std::uint8_t> wall_live_;
+  Csr wall_slots_;
+  bool wall_slots_valid_ = false;
+  std::vector<Dissipation> wall_dissipation_;  // per wall and thread, combined in that order
   // scratch of the vectorised bond kernel: failure mode per bond (or broken before the step)
   std::vector<std::uint8_t> bond_mode_;
   BondKernelFn bond_kernel_fn_ = nullptr;

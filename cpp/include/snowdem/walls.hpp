@@ -38,7 +38,7 @@ struct Wall {
   // contact state
   std::vector<ContactHistory> hist;      // one per grain
   std::vector<std::uint32_t> candidates; // grains within the skin at the last build
-  std::vector<Vec3> slot_force;          // force on each candidate grain, last step (scratch)
+  std::size_t slot_begin = 0;            // the candidates' first slot in the System's wall slots
 };
 
 // Signed gap and inward unit normal of a sphere (centre x, radius r) against a wall, and the

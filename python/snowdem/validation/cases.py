@@ -105,7 +105,12 @@ class BrittleOnsetAtLowDensity(Case):
                        "Voronoi density; 462 vs 440 with the sample of the previous build). The 147-grain sample "
                        "has no height gradient of density like the paper's deposited samples (Fig. 3). Full level "
                        "(the paper's 408 sample, 4e-2 1/s, -2 C) the same: the first 204 broken bonds sit at 474 "
-                       "vs 444 kg/m3 over all bonds (+30), so failure starts in the denser cells there too")
+                       "vs 444 kg/m3 over all bonds (+30), so failure starts in the denser cells there too. Read by "
+                       "height layers as the paper does (Fig. 3) it is the same: the least dense fifth of the "
+                       "paper sample is its bottom (399 kg/m3 against 408-452 above) and holds 7 % of the first "
+                       "broken bonds but 21 % of all bonds (quick sample: bottom, 387 kg/m3, 0 % vs 28 %); the "
+                       "first breaks sit in the middle three fifths. The paper finds onset in the least dense "
+                       "(bottom) region of this sample")
 
     def points(self, level):
         return BrittleSawtooth().points(level)
@@ -130,11 +135,30 @@ class BrittleOnsetAtLowDensity(Case):
         d_first, d_all = float(np.nanmean(bond_rho[first])), float(np.nanmean(bond_rho))
         z = np.asarray(sample.positions)[:, 2]
         zb = z[pairs[first]].mean(axis=1)
+        # the paper's own reading is by layers (its Fig. 3: the least dense region at one end is
+        # where failure starts): where the least dense of five height layers stands
+        layers = _height_layers(z, 5)
+        layer_rho = np.array([np.nanmean(rho[layers == k]) for k in range(5)])
+        bond_layer = layers[pairs[:n0]].min(axis=1)
+        low = int(np.nanargmin(layer_rho))
+        share_first = float(np.mean(bond_layer[first] == low))
+        share_all = float(np.mean(bond_layer == low))
+        where = ("bottom", "second", "middle", "fourth", "top")[low]
         return self.outcome("onset in the low-density region [paper sect. 3.2.1, Figs. 3, 5-7]",
                             f"first {first.size} broken bonds: mean local density {d_first:.0f} kg/m3 vs "
-                            f"{d_all:.0f} over all bonds",
+                            f"{d_all:.0f} over all bonds; the least dense fifth of the height ({where}, "
+                            f"{layer_rho[low]:.0f} kg/m3) holds {100 * share_first:.0f} % of them and "
+                            f"{100 * share_all:.0f} % of all bonds",
                             f"{d_first - d_all:+.0f} kg/m3", d_first < d_all, PAPER,
-                            first_bond_height_fraction=float(np.mean((zb - z.min()) / (np.ptp(z) or 1.0))))
+                            first_bond_height_fraction=float(np.mean((zb - z.min()) / (np.ptp(z) or 1.0))),
+                            layer_density=layer_rho.tolist(), least_dense_layer_share_first=share_first,
+                            least_dense_layer_share_all=share_all)
+
+
+def _height_layers(z, count):
+    """Index (0 = bottom) of the height layer of equal thickness each grain centre lies in."""
+    edges = np.linspace(z.min(), z.max(), count + 1)
+    return np.clip(np.searchsorted(edges, z, side="right") - 1, 0, count - 1)
 
 
 class TransitionalSoftening(Case):
