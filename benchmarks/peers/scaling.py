@@ -10,9 +10,9 @@ particle-steps/s.
 Writes benchmarks/results/scaling.json and benchmarks/results/scaling.png. Each System is
 built once; the repeats are consecutive timed chunks of about 2e7 particle-steps (at most
 4000 steps, at least 100). Each thread count runs in its own process with OMP_NUM_THREADS
-set to it: snowdem's System(threads=1) does not cover every OpenMP region (the per-step
-Verlet displacement check and the neighbour-list build use the default team), which on a
-busy machine made a 1-thread run up to 100x slower. Measures; asserts nothing.
+set to it (an early build's System(threads=1) left two OpenMP regions on the default team, which
+on a busy machine made a 1-thread run up to 100x slower; every region now takes the System's
+count, and the separate processes keep the runs independent). Measures; asserts nothing.
 """
 import argparse
 import json

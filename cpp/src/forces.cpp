@@ -4,6 +4,7 @@
 // Every pair (and bond) writes its force and the two torques into its own slot; each grain
 // then sums its slots in a fixed order. No atomics, and the result is bit-identical for any
 // number of threads.
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -156,7 +157,58 @@ void System::index_wall_slots_() {
 // and three more (a short step is dominated by the regions' start and end).
 void System::walls_and_gather_(Kick* kick) {
   if (!wall_slots_valid_) index_wall_slots_();
-  const std::size_t n = st_.n, nw = walls_.size();
+  const std::size_t nw = walls_.size(), nt = static_cast<std::size_t>(nthreads_);
+  const bool damp = cfg_.local_damping > 0.0;
+  const double h = kick ? kick->h : 0.0;
+  wall_dissipation_.assign(nw * nt, Dissipation());
+  gather_sums_.assign(nt, GatherSums());
+#pragma omp parallel num_threads(nthreads_)
+  {
+    const std::size_t t = static_cast<std::size_t>(thread_id());
+    for (std::size_t k = 0; k < nw; ++k) {
+      Wall& w = walls_[k];
+      Dissipation& dis = wall_dissipation_[k * nt + t];
+      if (w.law.kind == ContactLawKind::Hertz) wall_forces_<ContactLawKind::Hertz>(w, dis);
+      else wall_forces_<ContactLawKind::Ice>(w, dis);
+    }
+#pragma omp barrier
+    GatherSums& sums = gather_sums_[t];
+    if (damp) kick ? gather_grains_<true, true>(h, sums) : gather_grains_<true, false>(h, sums);
+    else kick ? gather_grains_<false, true>(h, sums) : gather_grains_<false, false>(h, sums);
+  }
+  const double dt = dt_;
+  for (std::size_t k = 0; k < nw; ++k) {
+    Wall& w = walls_[k];
+    Vec3 on_grains = Vec3::Zero();
+    for (std::size_t c = 0; c < w.candidates.size(); ++c)
+      if (wall_live_[w.slot_begin + c]) on_grains += wall_F_[w.slot_begin + c];
+    w.force = -on_grains;
+    const double work = on_grains.dot(w.velocity) * dt;  // work of the wall on the grains
+    w.work += work;
+    ledger_.wall_work += work;
+    for (std::size_t t = 0; t < nt; ++t) {
+      const Dissipation& d = wall_dissipation_[k * nt + t];
+      ledger_.friction += d.friction;
+      ledger_.plastic += d.plastic;
+      ledger_.contact_damping += d.damping;
+    }
+  }
+  if (kick) kick->vmax2 = 0.0, kick->bad = 0;
+  for (const GatherSums& sums : gather_sums_) {  // in thread order
+    if (damp) ledger_.global_damping += sums.damping;
+    if (kick) {
+      kick->vmax2 = std::max(kick->vmax2, sums.vmax2);
+      kick->bad += sums.bad;
+    }
+  }
+}
+
+// Each grain's forces from its slots (in the parallel region of walls_and_gather_, this
+// thread's static share of the grains), with Cundall damping (kDamp) and the second half kick
+// (kKick) as compile-time choices, so that the common loop carries no branch for them.
+template <bool kDamp, bool kKick>
+void System::gather_grains_(double h, GatherSums& sums) {
+  const std::size_t n = st_.n;
   const Vec3 g = cfg_.gravity;
   const bool rot = cfg_.physics.rotation;
   const std::uint8_t* live = pair_live_.data();
@@ -166,8 +218,6 @@ void System::walls_and_gather_(Kick* kick) {
   // quasi-static path; off by default (verification cases are undamped).
   const double a = cfg_.local_damping;
   const double dt = dt_;
-  const double h = kick ? kick->h : 0.0;
-  wall_dissipation_.assign(nw * static_cast<std::size_t>(nthreads_), Dissipation());
   // raw pointers, so that the stores through them do not make the compiler reload every
   // array's address from the System at each grain
   Vec3* __restrict force = st_.force.data();
@@ -178,97 +228,65 @@ void System::walls_and_gather_(Kick* kick) {
   const double* __restrict mass = st_.mass.data();
   const double* __restrict inv_m = st_.inv_mass.data();
   const double* __restrict inv_I = st_.inv_inertia.data();
-  double diss = 0.0, vmax2 = 0.0;
-  int bad = 0;
-#pragma omp parallel num_threads(nthreads_)
-  {
-    const std::size_t t = static_cast<std::size_t>(thread_id());
-    for (std::size_t k = 0; k < nw; ++k) {
-      Wall& w = walls_[k];
-      Dissipation& dis = wall_dissipation_[k * static_cast<std::size_t>(nthreads_) + t];
-      if (w.law.kind == ContactLawKind::Hertz) wall_forces_<ContactLawKind::Hertz>(w, dis);
-      else wall_forces_<ContactLawKind::Ice>(w, dis);
+  GatherSums s;
+#pragma omp for schedule(static) nowait
+  for (std::size_t p = 0; p < n; ++p) {
+    Vec3 F = mass[p] * g + st_.ext_force[p];
+    Vec3 T = st_.ext_torque[p];
+    // pairs whose slots hold zeros add nothing: one byte read instead of two slots
+    for (std::uint32_t k = nl_.first[p]; k < nl_.first[p + 1]; ++k) {
+      if (!live[k]) continue;
+      F += pair_F_[k];
+      T += pair_Ti_[k];
     }
-#pragma omp barrier
-#pragma omp for schedule(static) reduction(+ : diss, bad) reduction(max : vmax2)
-    for (std::size_t p = 0; p < n; ++p) {
-      Vec3 F = mass[p] * g + st_.ext_force[p];
-      Vec3 T = st_.ext_torque[p];
-      // pairs whose slots hold zeros add nothing: one byte read instead of two slots
-      for (std::uint32_t k = nl_.first[p]; k < nl_.first[p + 1]; ++k) {
-        if (!live[k]) continue;
-        F += pair_F_[k];
-        T += pair_Ti_[k];
-      }
-      for (std::uint32_t q = nl_.as_second.first[p]; q < nl_.as_second.first[p + 1]; ++q) {
-        const std::uint32_t k = nl_.as_second.items[q];
-        if (!live[k]) continue;
-        F -= pair_F_[k];
-        T += pair_Tj_[k];
-      }
-      for (std::uint32_t q = bond_first_.first[p]; q < bond_first_.first[p + 1]; ++q) {
-        const std::uint32_t b = bond_first_.items[q];
-        F += bond_F_[b];
-        T += bond_Ti_[b];
-      }
-      for (std::uint32_t q = bond_second_.first[p]; q < bond_second_.first[p + 1]; ++q) {
-        const std::uint32_t b = bond_second_.items[q];
-        F -= bond_F_[b];
-        T += bond_Tj_[b];
-      }
-      for (std::uint32_t q = wall_slots_.first[p]; q < wall_slots_.first[p + 1]; ++q) {
-        const std::uint32_t s = wall_slots_.items[q];
-        if (!wlive[s]) continue;
-        F += wall_F_[s];
-        T += wall_T_[s];
-      }
-      if (!rot) T.setZero();
-      if (a > 0.0) {
-        const Vec3& v = vel[p];
-        const Vec3& wv = spin[p];
-        for (int c = 0; c < 3; ++c) {
-          const double f = F[c];
-          const double df = a * std::fabs(f) * (v[c] > 0.0 ? 1.0 : (v[c] < 0.0 ? -1.0 : 0.0));
-          F[c] = f - df;
-          diss += df * v[c] * dt;
-          const double tq = T[c];
-          const double dtq = a * std::fabs(tq) * (wv[c] > 0.0 ? 1.0 : (wv[c] < 0.0 ? -1.0 : 0.0));
-          T[c] = tq - dtq;
-          diss += dtq * wv[c] * dt;
-        }
-      }
-      force[p] = F;
-      torque[p] = T;
-      if (kick) {
-        vel[p] += h * inv_m[p] * F;
-        if (rot) spin[p] += h * inv_I[p] * T;
-        const double v2 = vel[p].squaredNorm();
-        if (!(std::isfinite(v2) && all_finite(pos[p]) && std::isfinite(spin[p].squaredNorm()))) ++bad;
-        if (v2 > vmax2) vmax2 = v2;
+    for (std::uint32_t q = nl_.as_second.first[p]; q < nl_.as_second.first[p + 1]; ++q) {
+      const std::uint32_t k = nl_.as_second.items[q];
+      if (!live[k]) continue;
+      F -= pair_F_[k];
+      T += pair_Tj_[k];
+    }
+    for (std::uint32_t q = bond_first_.first[p]; q < bond_first_.first[p + 1]; ++q) {
+      const std::uint32_t b = bond_first_.items[q];
+      F += bond_F_[b];
+      T += bond_Ti_[b];
+    }
+    for (std::uint32_t q = bond_second_.first[p]; q < bond_second_.first[p + 1]; ++q) {
+      const std::uint32_t b = bond_second_.items[q];
+      F -= bond_F_[b];
+      T += bond_Tj_[b];
+    }
+    for (std::uint32_t q = wall_slots_.first[p]; q < wall_slots_.first[p + 1]; ++q) {
+      const std::uint32_t k = wall_slots_.items[q];
+      if (!wlive[k]) continue;
+      F += wall_F_[k];
+      T += wall_T_[k];
+    }
+    if (!rot) T.setZero();
+    if (kDamp) {
+      const Vec3& v = vel[p];
+      const Vec3& wv = spin[p];
+      for (int c = 0; c < 3; ++c) {
+        const double f = F[c];
+        const double df = a * std::fabs(f) * (v[c] > 0.0 ? 1.0 : (v[c] < 0.0 ? -1.0 : 0.0));
+        F[c] = f - df;
+        s.damping += df * v[c] * dt;
+        const double tq = T[c];
+        const double dtq = a * std::fabs(tq) * (wv[c] > 0.0 ? 1.0 : (wv[c] < 0.0 ? -1.0 : 0.0));
+        T[c] = tq - dtq;
+        s.damping += dtq * wv[c] * dt;
       }
     }
-  }
-  for (std::size_t k = 0; k < nw; ++k) {
-    Wall& w = walls_[k];
-    Vec3 on_grains = Vec3::Zero();
-    for (std::size_t c = 0; c < w.candidates.size(); ++c)
-      if (wlive[w.slot_begin + c]) on_grains += wall_F_[w.slot_begin + c];
-    w.force = -on_grains;
-    const double work = on_grains.dot(w.velocity) * dt;  // work of the wall on the grains
-    w.work += work;
-    ledger_.wall_work += work;
-    for (int t = 0; t < nthreads_; ++t) {
-      const Dissipation& d = wall_dissipation_[k * static_cast<std::size_t>(nthreads_) + t];
-      ledger_.friction += d.friction;
-      ledger_.plastic += d.plastic;
-      ledger_.contact_damping += d.damping;
+    force[p] = F;
+    torque[p] = T;
+    if (kKick) {
+      vel[p] += h * inv_m[p] * F;
+      if (rot) spin[p] += h * inv_I[p] * T;
+      const double v2 = vel[p].squaredNorm();
+      if (!(std::isfinite(v2) && all_finite(pos[p]) && std::isfinite(spin[p].squaredNorm()))) ++s.bad;
+      if (v2 > s.vmax2) s.vmax2 = v2;
     }
   }
-  if (a > 0.0) ledger_.global_damping += diss;
-  if (kick) {
-    kick->vmax2 = vmax2;
-    kick->bad = bad;
-  }
+  sums = s;
 }
 
 void System::compute_forces_(Kick* kick) {

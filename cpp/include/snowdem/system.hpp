@@ -212,6 +212,11 @@ class System {
   template <ContactLawKind L> void bond_forces_();
   template <ContactLawKind L> void wall_forces_(Wall& w, Dissipation& dis);
   void walls_and_gather_(Kick* kick);
+  struct GatherSums {  // one thread's share of the gather: damping work, largest speed, bad grains
+    double damping = 0.0, vmax2 = 0.0;
+    int bad = 0;
+  };
+  template <bool kDamp, bool kKick> void gather_grains_(double h, GatherSums& sums);
   void index_wall_slots_();
   void reset_pair_slots_();
   void clear_pair_slots_(std::size_t k);
@@ -244,6 +249,7 @@ class System {
   Csr wall_slots_;
   bool wall_slots_valid_ = false;
   std::vector<Dissipation> wall_dissipation_;  // per wall and thread, combined in that order
+  std::vector<GatherSums> gather_sums_;        // per thread, combined in thread order
   // scratch of the vectorised bond kernel: failure mode per bond (or broken before the step)
   std::vector<std::uint8_t> bond_mode_;
   BondKernelFn bond_kernel_fn_ = nullptr;
