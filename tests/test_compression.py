@@ -172,6 +172,24 @@ def test_checkpoint_from_other_settings_is_refused(sample, tmp_path):
                             checkpoint=str(ck), progress=False)
 
 
+def test_resumed_run_counts_the_wall_time_of_its_earlier_segments(sample, tmp_path):
+    import pickle
+
+    kw = dict(strain_rate=4e-3, final_strain=0.006, record_every=0.0005, time_scaling=50, checkpoint_every=0.001,
+              progress=False)
+    ck = tmp_path / "ck.pkl"
+    with pytest.raises(KeyboardInterrupt):
+        run_until_first_checkpoint(sample, ck, **kw)
+    payload = pickle.loads(ck.read_bytes())
+    assert payload["wall_time_s"] > 0.0  # the first segment's time, up to its checkpoint
+    # a recognisable earlier segment (not a timing: the bookkeeping must carry it over)
+    payload["wall_time_s"] = 1e6
+    ck.write_bytes(pickle.dumps(payload))
+    resumed = sd.compression_test(sample, checkpoint=str(ck), **kw)
+    assert resumed.settings.get("resumed_from_checkpoint")
+    assert 1e6 < resumed.wall_time < 1e6 + 3600
+
+
 def test_ctrl_c_writes_a_checkpoint_and_resume_matches(sample, tmp_path, monkeypatch):
     import snowdem.experiment as ex
 

@@ -249,6 +249,7 @@ def compression_test(sample, mode="unconfined", strain_rate=4e-3, temperature_c=
     snap_set = set(snapshot_strains)
     next_checkpoint = checkpoint_every
     start_index = 0
+    wall_before = 0.0  # wall time of the earlier segments of a resumed run (to their last checkpoint)
 
     if checkpoint is not None and os.path.exists(checkpoint):
         ck = _read_checkpoint(checkpoint)
@@ -262,6 +263,7 @@ def compression_test(sample, mode="unconfined", strain_rate=4e-3, temperature_c=
             raise CheckpointError(f"{checkpoint}: the checkpoint does not fit this run ({e})") from None
         series, snapshots, peak = ck["series"], ck["snapshots"], tuple(ck["peak"])
         start_index, next_checkpoint = ck["next_target"], ck["next_checkpoint"]
+        wall_before = float(ck.get("wall_time_s", 0.0))  # absent in checkpoints of builds before 2026-12-14
         settings["resumed_from_checkpoint"] = True
 
     def record():
@@ -324,7 +326,7 @@ def compression_test(sample, mode="unconfined", strain_rate=4e-3, temperature_c=
             if checkpoint is not None and loader.strain >= next_checkpoint and idx + 1 < len(targets):
                 next_checkpoint = loader.strain + checkpoint_every
                 _write_checkpoint(checkpoint, system, loader, settings, series, snapshots, peak, idx + 1,
-                                  next_checkpoint)
+                                  next_checkpoint, wall_before + time.perf_counter() - t_wall0)
     except KeyboardInterrupt:
         if checkpoint is not None:
             # the engine stops between whole steps, so the state is consistent: save it with
@@ -334,7 +336,7 @@ def compression_test(sample, mode="unconfined", strain_rate=4e-3, temperature_c=
                 del v[completed:]
             del snapshots[completed_snapshots:]
             _write_checkpoint(checkpoint, system, loader, settings, series, snapshots, peak, completed,
-                              next_checkpoint)
+                              next_checkpoint, wall_before + time.perf_counter() - t_wall0)
         raise
     finally:
         if bar is not None:
@@ -342,7 +344,7 @@ def compression_test(sample, mode="unconfined", strain_rate=4e-3, temperature_c=
 
     if checkpoint is not None and os.path.exists(checkpoint):
         os.remove(checkpoint)
-    wall = time.perf_counter() - t_wall0
+    wall = wall_before + time.perf_counter() - t_wall0  # a resumed run's segments together
     settings["timestep_reductions"] = system.timestep_reductions
     settings["steps"] = int(system.step_count)
     settings["final_dt"] = system.dt
@@ -383,7 +385,8 @@ def _settings_key(settings):
     return repr(sorted(keep.items(), key=lambda kv: kv[0]))
 
 
-def _write_checkpoint(path, system, loader, settings, series, snapshots, peak, next_target, next_checkpoint):
+def _write_checkpoint(path, system, loader, settings, series, snapshots, peak, next_target, next_checkpoint,
+                      wall_time):
     from .store import atomic_write
 
     state = system.save_state()
@@ -392,7 +395,7 @@ def _write_checkpoint(path, system, loader, settings, series, snapshots, peak, n
                "state_sha256": hashlib.sha256(state).hexdigest(),
                "loader_state": loader.save_state(),
                "series": {k: list(v) for k, v in series.items()}, "snapshots": snapshots, "peak": list(peak),
-               "next_target": next_target, "next_checkpoint": next_checkpoint}
+               "next_target": next_target, "next_checkpoint": next_checkpoint, "wall_time_s": wall_time}
     atomic_write(path, lambda f: pickle.dump(payload, f, protocol=pickle.HIGHEST_PROTOCOL), "checkpoint")
 
 

@@ -19,6 +19,8 @@ class CompressionResult:
     peak_stress: float = float("nan")       # largest instantaneous top stress at any step (Pa)
     peak_strain: float = float("nan")
     snapshots: list = field(default_factory=list)
+    # seconds of computing; a run resumed from a checkpoint adds its earlier segments (each to
+    # its last checkpoint)
     wall_time: float = 0.0
     completed: bool = True
 

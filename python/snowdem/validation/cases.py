@@ -194,12 +194,21 @@ class TransitionalSoftening(Case):
 
 
 class DuctilePlateau(Case):
+    """Fig. 11. The paper's model reaches a plateau after the yield point; the measurements it
+    shows (its refs [6], [20], [25]) harden instead, and the paper ascribes its plateau to
+    over-predicted creep (sect. 3.2.3). We judge against the measurements: a yield knee, then
+    hardening."""
     name = "ductile_plateau"
     figure = "Fig. 11"
-    finding = "ductile regime at 4e-6 1/s (-4 C): a yield plateau, stiffer with more and larger bonds"
-    tolerance = ("qualitative: regime 'ductile' for both bondings, and the secant modulus at 1 % strain larger "
-                 "for N_b = 4.0, r_b/r_g = 0.9 than for 3.0, 0.5")
+    finding = ("ductile regime at 4e-6 1/s (-4 C): the steep initial rise flattens at the yield point, stiffer "
+               "with more and larger bonds; after the yield the measured curves harden (the paper's model "
+               "stays on a plateau)")
+    tolerance = ("qualitative: regime 'ductile' for both bondings; the secant modulus at 1 % strain larger for "
+                 "N_b = 4.0, r_b/r_g = 0.9 than for 3.0, 0.5; and work hardening after the yield as measured: the "
+                 "stress at the final strain at least 1.1 x the stress at 1 % for both (a plateau, 'a more or "
+                 "less constant level' as the paper's model gives, stays within 10 %)")
     bondings = ((3.0, 0.5), (4.0, 0.9))
+    hardening_min = 1.1
     # passes at the quick level since the neck creep calibration (docs/physics.md); with bulk-ice
     # creep (F = 1) N_b 3.0 / 0.5 hardened with drops and N_b 4.0 / 0.9 failed at 0.3 % strain
 
@@ -209,17 +218,23 @@ class DuctilePlateau(Case):
                                               coordination=nb, bond_ratio=rb) for nb, rb in self.bondings}
 
     def judge(self, results, level, samples=None):
-        ours, ok, moduli = [], True, []
+        ours, ok, moduli, hardening = [], True, [], []
         for nb, rb in self.bondings:
             res = results[f"nb_{nb:g}_rb_{rb:g}"]
-            m = _stress_at(res, 0.01) / 0.01
-            moduli.append(m)
-            ours.append(f"N_b {nb:g}, r_b/r_g {rb:g}: {res.regime}, yield {_kpa(res.yield_strength)} at "
-                        f"{100 * res.yield_strain:.1f} %, E_1% {m / 1e6:.1f} MPa")
-            ok &= res.regime == "ductile"
+            s1 = _stress_at(res, 0.01)
+            end_strain = float(np.asarray(res.series["strain"])[-1])
+            s_end = _stress_at(res, end_strain)
+            moduli.append(s1 / 0.01)
+            hardening.append(s_end / s1)
+            ours.append(f"N_b {nb:g}, r_b/r_g {rb:g}: {res.regime}, E_1% {s1 / 0.01 / 1e6:.1f} MPa, "
+                        f"{_kpa(s1)} at 1 % to {_kpa(s_end)} at {100 * end_strain:.0f} % (x{s_end / s1:.2f})")
+            ok &= res.regime == "ductile" and s_end >= self.hardening_min * s1
         ok &= moduli[1] > moduli[0]
-        return self.outcome("ductile plateau; stiffness rising with bonding [paper sect. 3.2.3]", "; ".join(ours),
-                            f"modulus ratio {moduli[1] / moduli[0]:.2f}", ok, PAPER)
+        return self.outcome("ductile; stiffness rising with bonding; the measured curves harden after the yield "
+                            "[paper sect. 3.2.3, Fig. 11]", "; ".join(ours),
+                            f"modulus ratio {moduli[1] / moduli[0]:.2f}; hardening "
+                            + ", ".join(f"x{h:.2f}" for h in hardening), ok, PAPER,
+                            hardening=hardening, moduli=moduli)
 
 
 class YieldVersusRate(Case):
