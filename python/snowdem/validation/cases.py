@@ -110,7 +110,9 @@ class BrittleOnsetAtLowDensity(Case):
                        "paper sample is its bottom (399 kg/m3 against 408-452 above) and holds 7 % of the first "
                        "broken bonds but 21 % of all bonds (quick sample: bottom, 387 kg/m3, 0 % vs 28 %); the "
                        "first breaks sit in the middle three fifths. The paper finds onset in the least dense "
-                       "(bottom) region of this sample")
+                       "(bottom) region of this sample. Not the platens' friction: with frictionless plates "
+                       "(plate_friction = 0, quick level) the bottom fifth still holds 5 % of the first 22 "
+                       "broken bonds against 28 % of all bonds")
 
     def points(self, level):
         return BrittleSawtooth().points(level)
