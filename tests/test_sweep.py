@@ -149,3 +149,19 @@ def test_stale_checkpoint_is_replaced_not_fatal(tmp_path):
     r = sd.load(os.path.join(store, f"run-{key}.h5"))
     assert not r.settings.get("resumed_from_checkpoint")
     assert not os.path.exists(os.path.join(store, f"run-{key}.checkpoint"))
+
+
+def test_sweep_from_a_script_on_stdin_says_why_it_cannot_spawn(tmp_path):
+    # spawned workers re-import the calling script by its path; one read from stdin has none
+    import subprocess
+    import sys
+
+    script = (f"import snowdem as sd\n"
+              f"pts = sd.sweep_points([sd.preset('tiny', seed=1)], [4e-2, 4e-3], [-10.0], final_strain=0.002, "
+              f"record_every=0.0005, time_scaling=50, progress=False)\n"
+              f"sd.sweep(points=pts, store={str(tmp_path / 'store')!r}, processes=2, progress=False)\n")
+    out = subprocess.run([sys.executable, "-"], input=script, capture_output=True, text=True, timeout=300)
+    assert out.returncode != 0
+    assert "re-import the calling script" in out.stderr and "processes=1" in out.stderr
+    assert "BrokenProcessPool" not in out.stderr
+    assert not [f for f in os.listdir(tmp_path / "store") if f.endswith(".h5") and f.startswith("run-")]

@@ -15,6 +15,7 @@ import hashlib
 import itertools
 import json
 import os
+import sys
 import time
 import traceback
 
@@ -279,6 +280,17 @@ def _init_store(store, points):
     atomic_write(manifest, lambda f: f.write(text), "sweep manifest", mode="w")
 
 
+def _check_main_reimportable():
+    """The pool's workers are spawned: each re-imports the calling script by its path. A script
+    read from standard input has no path, and the workers would die at start with nothing but
+    BrokenProcessPool to say why; refuse it before any run instead."""
+    main_file = getattr(sys.modules.get("__main__"), "__file__", None)
+    if main_file is not None and not os.path.exists(main_file):
+        raise RuntimeError(f"sweep: the worker processes re-import the calling script, but it was read from "
+                           f"{main_file!r}, which they cannot open; save the script to a file (with the sweep "
+                           f"under `if __name__ == \"__main__\":`), run it in a notebook, or pass processes=1")
+
+
 def sweep(specs=None, strain_rates=(4e-3,), temperatures_c=(-10.0,), modes=("unconfined",), *, points=None,
           store="snowdem-sweep", client=None, processes=None, progress=None, **test_kwargs):
     """Run a sweep; returns a pandas DataFrame, one row a run (settings and derived numbers).
@@ -341,6 +353,8 @@ def sweep(specs=None, strain_rates=(4e-3,), temperatures_c=(-10.0,), modes=("unc
         elif (processes or os.cpu_count() or 1) > 1 and len(todo) > 1:
             from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
             import multiprocessing
+
+            _check_main_reimportable()
 
             ctx = multiprocessing.get_context("spawn")
             with ProcessPoolExecutor(max_workers=processes or os.cpu_count(), mp_context=ctx) as ex:
