@@ -62,7 +62,6 @@ def test_cylinder_too_small_is_refused():
         sysm.add_confining_cylinder((0, 0, 0), (0, 0, 1), 0.011)
 
 
-
 @pytest.mark.parametrize("threads", [1, 2])
 def test_grain_in_the_corner_of_two_walls_carries_its_weight_on_both(threads):
     # gravity tilted towards the cylinder: the grain rests on the floor plate and on the

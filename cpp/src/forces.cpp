@@ -193,7 +193,10 @@ void System::walls_and_gather_(Kick* kick) {
       ledger_.contact_damping += d.damping;
     }
   }
-  if (kick) kick->vmax2 = 0.0, kick->bad = 0;
+  if (kick) {
+    kick->vmax2 = 0.0;
+    kick->bad = 0;
+  }
   for (const GatherSums& sums : gather_sums_) {  // in thread order
     if (damp) ledger_.global_damping += sums.damping;
     if (kick) {
