@@ -206,7 +206,8 @@ class DuctilePlateau(Case):
                "with more and larger bonds; after the yield the measured curves harden (the paper's model "
                "stays on a plateau)")
     tolerance = ("qualitative: regime 'ductile' for both bondings; the secant modulus at 1 % strain larger for "
-                 "N_b = 4.0, r_b/r_g = 0.9 than for 3.0, 0.5; and work hardening after the yield as measured: the "
+                 "N_b = 4.0, r_b/r_g = 0.9 than for 3.0, 0.5; the rise flattening at a yield point (secant "
+                 "modulus at 1 % below half that at 0.1 %); and work hardening after the yield as measured: the "
                  "stress at the final strain at least 1.1 x the stress at 1 % for both (a plateau, 'a more or "
                  "less constant level' as the paper's model gives, stays within 10 %)")
     bondings = ((3.0, 0.5), (4.0, 0.9))
@@ -223,14 +224,16 @@ class DuctilePlateau(Case):
         ours, ok, moduli, hardening = [], True, [], []
         for nb, rb in self.bondings:
             res = results[f"nb_{nb:g}_rb_{rb:g}"]
-            s1 = _stress_at(res, 0.01)
+            s01, s1 = _stress_at(res, 0.001), _stress_at(res, 0.01)
             end_strain = float(np.asarray(res.series["strain"])[-1])
             s_end = _stress_at(res, end_strain)
             moduli.append(s1 / 0.01)
             hardening.append(s_end / s1)
-            ours.append(f"N_b {nb:g}, r_b/r_g {rb:g}: {res.regime}, E_1% {s1 / 0.01 / 1e6:.1f} MPa, "
-                        f"{_kpa(s1)} at 1 % to {_kpa(s_end)} at {100 * end_strain:.0f} % (x{s_end / s1:.2f})")
-            ok &= res.regime == "ductile" and s_end >= self.hardening_min * s1
+            knee = (s1 / 0.01) < 0.5 * (s01 / 0.001)
+            ours.append(f"N_b {nb:g}, r_b/r_g {rb:g}: {res.regime}, {_kpa(s01)} at 0.1 %, {_kpa(s1)} at 1 % "
+                        f"(E_1% {s1 / 0.01 / 1e6:.1f} MPa), {_kpa(s_end)} at {100 * end_strain:.0f} % "
+                        f"(x{s_end / s1:.2f})")
+            ok &= res.regime == "ductile" and knee and s_end >= self.hardening_min * s1
         ok &= moduli[1] > moduli[0]
         return self.outcome("ductile; stiffness rising with bonding; the measured curves harden after the yield "
                             "[paper sect. 3.2.3, Fig. 11]", "; ".join(ours),
