@@ -303,7 +303,10 @@ def compression_test(sample, mode="unconfined", strain_rate=4e-3, temperature_c=
     if show:
         from tqdm.auto import tqdm
 
-        bar = tqdm(total=final_strain, unit="strain", desc=f"{mode} {strain_rate:.0e} 1/s", leave=False)
+        # in per cent of strain, two decimals: a bare strain fraction showed as 0.0005000134423122314/0.1
+        bar = tqdm(total=round(100 * final_strain, 2), unit="% strain", desc=f"{mode} {strain_rate:.0e} 1/s",
+                   bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.2f}/{total:.2f} % strain [{elapsed}<{remaining}]",
+                   leave=False)
     # targets whose record (and snapshot) is complete: a Ctrl-C may also fall after a record,
     # e.g. while a checkpoint is written, and the resumed run must not record that target again
     completed, completed_snapshots = start_index, len(snapshots)
@@ -319,7 +322,7 @@ def compression_test(sample, mode="unconfined", strain_rate=4e-3, temperature_c=
                 snapshots.append(_snapshot(system, loader))
             completed, completed_snapshots = idx + 1, len(snapshots)
             if bar is not None:
-                bar.n = min(loader.strain, final_strain)
+                bar.n = round(100 * min(loader.strain, final_strain), 2)
                 bar.refresh()
             if report is not None:
                 report(min(loader.strain, final_strain), final_strain)
