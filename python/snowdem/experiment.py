@@ -310,6 +310,10 @@ def compression_test(sample, mode="unconfined", strain_rate=4e-3, temperature_c=
     # targets whose record (and snapshot) is complete: a Ctrl-C may also fall after a record,
     # e.g. while a checkpoint is written, and the resumed run must not record that target again
     completed, completed_snapshots = start_index, len(snapshots)
+
+    def elapsed():  # this segment's wall time and the earlier segments' of a resumed run
+        return wall_before + time.perf_counter() - t_wall0
+
     try:
         for idx in range(start_index, len(targets)):
             target = targets[idx]
@@ -329,7 +333,7 @@ def compression_test(sample, mode="unconfined", strain_rate=4e-3, temperature_c=
             if checkpoint is not None and loader.strain >= next_checkpoint and idx + 1 < len(targets):
                 next_checkpoint = loader.strain + checkpoint_every
                 _write_checkpoint(checkpoint, system, loader, settings, series, snapshots, peak, idx + 1,
-                                  next_checkpoint, wall_before + time.perf_counter() - t_wall0)
+                                  next_checkpoint, elapsed())
     except KeyboardInterrupt:
         if checkpoint is not None:
             # the engine stops between whole steps, so the state is consistent: save it with
@@ -339,7 +343,7 @@ def compression_test(sample, mode="unconfined", strain_rate=4e-3, temperature_c=
                 del v[completed:]
             del snapshots[completed_snapshots:]
             _write_checkpoint(checkpoint, system, loader, settings, series, snapshots, peak, completed,
-                              next_checkpoint, wall_before + time.perf_counter() - t_wall0)
+                              next_checkpoint, elapsed())
         raise
     finally:
         if bar is not None:
@@ -347,7 +351,7 @@ def compression_test(sample, mode="unconfined", strain_rate=4e-3, temperature_c=
 
     if checkpoint is not None and os.path.exists(checkpoint):
         os.remove(checkpoint)
-    wall = wall_before + time.perf_counter() - t_wall0  # a resumed run's segments together
+    wall = elapsed()
     settings["timestep_reductions"] = system.timestep_reductions
     settings["steps"] = int(system.step_count)
     settings["final_dt"] = system.dt

@@ -144,8 +144,9 @@ def sweep_points(specs, strain_rates, temperatures_c, modes=("unconfined",), **c
 
 
 def _paths(store, key):
-    return {"result": os.path.join(store, f"run-{key}.h5"), "checkpoint": os.path.join(store, f"run-{key}.checkpoint"),
-            "progress": os.path.join(store, f"run-{key}.progress.json")}
+    """A point's files in a sweep store."""
+    return {name: os.path.join(store, f"run-{key}{ext}") for name, ext in
+            (("result", ".h5"), ("checkpoint", ".checkpoint"), ("progress", ".progress.json"), ("error", ".error.json"))}
 
 
 class _ProgressFile:
@@ -227,7 +228,7 @@ def run_point(point, store, on_progress=None):
 
         err = {"key": key, "point": point, "error": f"{type(e).__name__}: {e}", "traceback": traceback.format_exc()}
         text = json.dumps(err, indent=1, default=str)
-        atomic_write(os.path.join(store, f"run-{key}.error.json"), lambda f: f.write(text), "error record", mode="w")
+        atomic_write(paths["error"], lambda f: f.write(text), "error record", mode="w")
         return {"key": key, **_flat(point), "status": "failed", "error": err["error"],
                 "wall_time": time.perf_counter() - t0}
 
@@ -315,7 +316,7 @@ def sweep(specs=None, strain_rates=(4e-3,), temperatures_c=(-10.0,), modes=("unc
         _check_point(p, k)  # refuse bad specs and unknown settings before any run
     store = os.path.abspath(store)
     _init_store(store, points)
-    todo = [p for p in points if not os.path.exists(os.path.join(store, f"run-{_key(p)}.h5"))]
+    todo = [p for p in points if not os.path.exists(_paths(store, _key(p))["result"])]
     # a point that failed before is tried again
     rows = []
     show = progress if progress is not None else _tty()
@@ -330,9 +331,17 @@ def sweep(specs=None, strain_rates=(4e-3,), temperatures_c=(-10.0,), modes=("unc
     def show_progress(finished):
         # finished runs plus the fractions the running ones have reached (their progress files)
         if bar:
-            partial = sum(run_fraction(store, k) for k in running) if len(running) > 0 else 0.0
+            partial = sum(run_fraction(store, k) for k in running)
             bar.n = round(min(len(points), done_before + finished + partial), 2)
             bar.refresh()
+
+    def drain(pending, wait_some):
+        # futures -> keys; wait_some(futures) returns those done within POLL_SECONDS (maybe none)
+        while pending:
+            for fut in wait_some(list(pending)):
+                rows.append(fut.result())
+                running.remove(pending.pop(fut))
+            show_progress(len(rows))
 
     try:
         if client is not None:
@@ -340,16 +349,13 @@ def sweep(specs=None, strain_rates=(4e-3,), temperatures_c=(-10.0,), modes=("unc
 
             from dask.distributed import wait
 
-            pending = {client.submit(run_point, p, store, pure=False): _key(p) for p in todo}
-            while pending:
+            def dask_wait(futures):
                 try:
-                    finished, _ = wait(list(pending), timeout=POLL_SECONDS, return_when="FIRST_COMPLETED")
+                    return wait(futures, timeout=POLL_SECONDS, return_when="FIRST_COMPLETED")[0]
                 except (TimeoutError, asyncio.TimeoutError):  # Dask raises where concurrent.futures
-                    finished = []  # returns none done (asyncio's is not the builtin one before 3.11)
-                for fut in finished:
-                    rows.append(fut.result())
-                    running.remove(pending.pop(fut))
-                show_progress(len(rows))
+                    return []  # returns none done (asyncio's is not the builtin one before 3.11)
+
+            drain({client.submit(run_point, p, store, pure=False): _key(p) for p in todo}, dask_wait)
         elif (processes or os.cpu_count() or 1) > 1 and len(todo) > 1:
             from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
             import multiprocessing
@@ -358,13 +364,8 @@ def sweep(specs=None, strain_rates=(4e-3,), temperatures_c=(-10.0,), modes=("unc
 
             ctx = multiprocessing.get_context("spawn")
             with ProcessPoolExecutor(max_workers=processes or os.cpu_count(), mp_context=ctx) as ex:
-                pending = {ex.submit(run_point, p, store): _key(p) for p in todo}
-                while pending:
-                    finished, _ = wait(list(pending), timeout=POLL_SECONDS, return_when=FIRST_COMPLETED)
-                    for fut in finished:
-                        rows.append(fut.result())
-                        running.remove(pending.pop(fut))
-                    show_progress(len(rows))
+                drain({ex.submit(run_point, p, store): _key(p) for p in todo},
+                      lambda futures: wait(futures, timeout=POLL_SECONDS, return_when=FIRST_COMPLETED)[0])
         else:
             for p in todo:
                 k = len(rows)
@@ -403,8 +404,8 @@ def load_sweep(store, keys=None, results=False):
     rows = []
     for key in keys or list(pts):
         point = pts[key]
-        path = os.path.join(store, f"run-{key}.h5")
-        errp = os.path.join(store, f"run-{key}.error.json")
+        paths = _paths(store, key)
+        path, errp = paths["result"], paths["error"]
         if os.path.exists(path):
             res = load_result(path)
             row = _row(point, key, res, res.wall_time)
