@@ -551,6 +551,30 @@ def test_stale_temporaries_are_cleaned(tmp_path):
     assert len(os.listdir(tmp_path)) == 2
 
 
+def test_a_killed_unreaped_writers_temporary_is_stale(tmp_path):
+    # a sweep worker killed with its process group stays a zombie until its parent (init) reaps
+    # it; it writes nothing more, so its temporary is stale (this left an .xmf temporary behind
+    # in test_sweep_survives_random_sigkills)
+    import socket
+    import time
+
+    from snowdem.store import remove_stale_temporaries
+
+    child = subprocess.Popen([sys.executable, "-c", "pass"])
+    deadline = time.time() + 30
+    while time.time() < deadline:  # exited, not yet waited for: a zombie
+        with open(f"/proc/{child.pid}/stat") as f:
+            if f.read().rpartition(")")[2].split()[0] == "Z":
+                break
+        time.sleep(0.01)
+    name = f"run-a.xmf.tmp-{socket.gethostname()}-{child.pid}"
+    (tmp_path / name).write_bytes(b"half")
+    try:
+        assert remove_stale_temporaries(str(tmp_path)) == [name]
+    finally:
+        child.wait()
+
+
 # ---------------------------------------------------------------------------------------
 # reproducibility: what made a number is recorded with it
 

@@ -181,7 +181,18 @@ def _alive(pid):
         return False
     except PermissionError:
         return True
-    return True
+    return not _zombie(pid)
+
+
+def _zombie(pid):
+    """A killed process its parent has not reaped yet (Linux /proc): it writes nothing more. The
+    workers of a sweep killed with its process group stay zombies until init reaps them, and
+    their temporaries were kept as a live writer's (tests/test_reliability.py, sigkills)."""
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().rpartition(")")[2].split()[0] == "Z"
+    except (OSError, IndexError):
+        return False
 
 
 def _json(obj):

@@ -381,6 +381,11 @@ def sweep(specs=None, strain_rates=(4e-3,), temperatures_c=(-10.0,), modes=("unc
     finally:
         if bar:
             bar.close()
+    from .store import remove_stale_temporaries
+
+    # again at the end: a writer killed just before this sweep started may not have exited yet
+    # when the store was opened (its temporary was then left alone as a live writer's)
+    remove_stale_temporaries(store)
     keys = [_key(p) for p in points]
     return load_sweep(store, keys=keys)
 
