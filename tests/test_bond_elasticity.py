@@ -51,6 +51,29 @@ def test_shear_stiffness_GA_over_L():
     assert abs(s.forces[1, 1]) / u == pytest.approx(G * A / L, rel=2e-3)
 
 
+@pytest.mark.parametrize("kernel", ["scalar", "auto"])
+def test_shear_force_acts_at_the_neck_between_unequal_grains(monkeypatch, kernel):
+    # the neck sits at r_i / (r_i + r_j) of the centre distance from grain i, so a shear force F
+    # turns grain i by l_i F and grain j by l_j F (fails if the lever is taken as half the distance)
+    monkeypatch.setenv("SNOWDEM_BOND_KERNEL", kernel)
+    ri, rj = 2e-3, 3e-3
+    pos = np.array([[0.0, 0, 0], [ri + rj, 0, 0]])
+    sample = sd.Sample(pos, np.array([ri, rj]), bonds=np.array([[0, 1]]), bond_radii=np.array([0.5 * ri]))
+    s = sd.System(sample, temperature_c=-10.0, gravity=(0, 0, 0), dt=2e-8,
+                  physics={"fracture": False, "sintering_growth": False})
+    s.fix([0, 1])
+    s.velocities[1] = [0, 1e-4, 0]
+    s.run(50)
+    Fy, d = s.forces[0, 1], s.positions[1, 0] - s.positions[0, 0]
+    assert Fy > 0  # grain 0 is pulled after grain 1
+    # neither grain turns, so the neck carries no bending or torsion moment: the torques are the
+    # shear force times each grain's lever
+    assert not np.any(s.angular_velocities)
+    lever_i = ri / (ri + rj)
+    assert s.torques[0, 2] == pytest.approx(lever_i * d * Fy, rel=1e-6)
+    assert s.torques[1, 2] == pytest.approx((1 - lever_i) * d * Fy, rel=1e-6)
+
+
 def test_torsion_stiffness_GJ_over_L():
     w = 0.05
     s, t = _kinematic_pair(w=(w, 0, 0))

@@ -40,6 +40,19 @@ def test_tension_breaks_at_tensile_strength_at_any_rate(v):
     assert b["broken_at"][0] == pytest.approx(s.physical_time, abs=2 * s.dt)
 
 
+def test_bond_age_runs_while_intact_and_stops_at_fracture():
+    # the age is derived (time since formation, to the fracture once broken), not summed per step
+    s = bonded_chain(2, physics={"creep": False, "sintering_growth": False})
+    s.run(50)
+    assert s.bond_arrays()["age"][0] == pytest.approx(s.physical_time, rel=1e-12)
+    s, _ = _pull(1e-1)
+    b = s.bond_arrays()
+    assert b["age"][0] == pytest.approx(b["broken_at"][0] - b["formed_at"][0], rel=1e-12)
+    assert 0.0 < b["age"][0] <= s.physical_time
+    s.run(100)
+    assert s.bond_arrays()["age"][0] == b["age"][0]
+
+
 def test_tension_with_creep_on_breaks_at_the_same_stress():
     # at -10 C and these rates creep relaxes a negligible part of 1.1 MPa before fracture
     s, peak = _pull(1e-2, physics={"creep": True, "sintering_growth": False})

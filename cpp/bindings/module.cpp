@@ -513,7 +513,8 @@ PYBIND11_MODULE(_core, m) {
           ts.mutable_data()[k] = b2;
           tt.mutable_data()[k] = c;
           sb.mutable_data()[k] = d;
-          age.mutable_data()[k] = B[k].age;
+          // time since formation, to the fracture once broken (the Bond keeps no running age)
+          age.mutable_data()[k] = (B[k].intact ? s.physical_time() : H[k].broken_at) - H[k].formed_at;
           broken_at.mutable_data()[k] = H[k].broken_at;
           intact.mutable_data()[k] = B[k].intact;
           failure.mutable_data()[k] = H[k].failure;

@@ -112,7 +112,7 @@ bool bond_layout_ok() {
   const double* r = &b.radius;
   const double* at[simd::kBondStateDoubles] = {&b.radius, &b.length, &b.cap_radius, &b.eps_n, &b.gam_s[0], &b.gam_s[1],
                                                &b.gam_s[2], &b.gam_t, &b.gam_b[0], &b.gam_b[1], &b.gam_b[2], &b.vp_n,
-                                               &b.vp_s, &b.vp_t, &b.vp_b, &b.age};
+                                               &b.vp_s, &b.vp_t, &b.vp_b, &b.inv_length};
   for (int c = 0; c < simd::kBondStateDoubles; ++c)
     if (at[c] != r + c) return false;
   return true;
@@ -148,8 +148,9 @@ void System::bond_forces_() {
   std::vector<BondAcc> tl(nthreads_);
 
   // Where the vectorised kernel covers the law, it updates each thread's intact bonds and sums
-  // their creep work in bond order; the loop below then books the bonds that broke in this step
-  // and runs the broken ones. Same sums, same order, same thread partition as the scalar loop.
+  // their creep work (in the kCreepLanes partial sums of bond_simd.hpp); the loop below then books
+  // the bonds that broke in this step and runs the broken ones. Same sums, same order, same
+  // thread partition as the scalar loop.
   const BondKernelFn kernel = active_bond_kernel_();
   const bool vec = kernel != nullptr;
   simd::BondKernelArgs a;
@@ -157,14 +158,14 @@ void System::bond_forces_() {
     bond_mode_.resize(nb);
     Bond& b0 = bonds_[0];
     static_assert(sizeof(Bond) % sizeof(double) == 0, "bond fields are addressed with a stride in doubles");
-    static_assert(sizeof(Bond) == 152, "the hot bond record: pair, flag, 16 state doubles, strength");
+    static_assert(sizeof(Bond) == 160, "the hot bond record: pair, flag, 16 state doubles, strength, lever");
     a.stride_d = sizeof(Bond) / sizeof(double);
     a.stride_u = sizeof(Bond) / sizeof(std::uint32_t);
     a.bi = &b0.i; a.bj = &b0.j; a.intact = &b0.intact;
     a.state = &b0.radius;
     a.strength_factor = &b0.strength_factor;
+    a.lever_i = &b0.lever_i;
     a.pos = st_.pos[0].data(); a.vel = st_.vel[0].data(); a.angvel = st_.angvel[0].data();
-    a.grain_radius = st_.radius.data();
     a.F = bond_F_[0].data(); a.Ti = bond_Ti_[0].data(); a.Tj = bond_Tj_[0].data();
     a.mode = bond_mode_.data();
     a.dt = dt; a.dtp = dtp; a.E = E; a.G = G;
@@ -186,7 +187,8 @@ void System::bond_forces_() {
     const std::size_t q = nb / T, r = nb % T;
     const std::size_t k_begin = t * q + std::min(t, r), k_end = k_begin + q + (t < r ? 1 : 0);
     BondAcc acc;
-    if (vec) acc.creep = kernel(a, k_begin, k_end);  // the creep work summed in bond order
+    double creep_sums[simd::kCreepLanes] = {};  // the scalar loop's partial sums, as the kernels' ones
+    if (vec) acc.creep = kernel(a, k_begin, k_end);
     for (std::size_t k = k_begin; k < k_end; ++k) {
       if (vec) {
         // bonds the kernel updated that did not break need nothing more: skip 8 at a time
@@ -240,14 +242,13 @@ void System::bond_forces_() {
             rb = std::min(std::max(rb, cap * p.formation_radius_ratio), p.max_radius_ratio * cap);
             const double A = bond_area(rb);
             b.radius = rb;
-            b.length = dist;
+            b.set_length(dist);
             b.eps_n = F.dot(n) / (A * E);
             b.vp_n = -b.eps_n;
             b.gam_s = (F - F.dot(n) * n) / (A * G);
             b.gam_t = 0.0;
             b.gam_b.setZero();
             b.vp_s = 0.0; b.vp_t = 0.0; b.vp_b = 0.0;
-            b.age = 0.0;
             b.intact = 1;
             b.strength_factor = p.formation_strength_factor;
             hist.formed_at = physical_time_ + dtp;
@@ -261,8 +262,8 @@ void System::bond_forces_() {
         continue;
       }
       const double L0 = b.length;
-      const double inv_L0 = 1.0 / L0;
-      const double li = dist * ri / (ri + rj), lj = dist - li;
+      const double inv_L0 = b.inv_length;
+      const double li = dist * b.lever_i, lj = dist - li;
       const Vec3 vrel = (st_.vel[j] - st_.angvel[j].cross(lj * n)) - (st_.vel[i] + st_.angvel[i].cross(li * n));
       const Vec3 vt = vrel - vrel.dot(n) * n;
       // objective update: carry tangential strains into the current bond plane
@@ -283,7 +284,6 @@ void System::bond_forces_() {
       }
       const double eps_old = b.eps_n;
       b.eps_n = (dist - L0) * inv_L0 - b.vp_n;
-      b.age += dtp;
 
       // creep (eq. 12), then neck growth by pressure sintering (eq. 16). Each component relaxes
       // its strain by the ratio sigma / s_tr; the released energy 0.5 (s_tr^2 - s^2) / M is
@@ -305,7 +305,7 @@ void System::bond_forces_() {
           w += 0.5 * G * (t_tr * t_tr - b.gam_t * b.gam_t) * bond_polar_over_r2(rb) * L0;
           w += relax_vector(p, E, Cu, dtp, b.gam_b, gb_old, b.vp_b) * bond_inertia_over_r2(rb) * L0;
         }
-        acc.creep += w;
+        creep_sums[(k - k_begin) % simd::kCreepLanes] += w;
         if (p.growth && dvp < 0.0) {
           const double R = b.cap_radius;
           const double rcap = p.max_radius_ratio * R;
@@ -387,6 +387,8 @@ void System::bond_forces_() {
       bond_Ti_[k] = Ti;
       bond_Tj_[k] = Tj;
     }
+    if (!vec)
+      for (int s = 0; s < simd::kCreepLanes; ++s) acc.creep += creep_sums[s];
     tl[thread_id()] = acc;
   }
   long healed = 0;

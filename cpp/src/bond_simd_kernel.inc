@@ -161,11 +161,10 @@ inline bool any(Mask m) {
   return false;
 }
 
+// The section constants of bond.hpp from the area: bond_inertia_over_r2(r) = 0.25 pi r r is
+// 0.25 * area(r) to the last bit, and bond_inertia_over_r(r) = 0.25 * (area(r) * r) (a factor
+// 0.5 or 0.25 only shifts the exponent, so it commutes with every rounding); J likewise with 0.5.
 inline V area(V r) { return kPi * r * r; }
-inline V inertia_over_r(V r) { return 0.25 * kPi * r * r * r; }
-inline V polar_over_r(V r) { return 0.5 * kPi * r * r * r; }
-inline V inertia_over_r2(V r) { return 0.25 * kPi * r * r; }
-inline V polar_over_r2(V r) { return 0.5 * kPi * r * r; }
 
 // relax_ratio_cubic of bond.hpp, x = 2 M coef dt |s_tr|^2: the series where it is exact, the
 // division and square root only when a lane needs them
@@ -177,16 +176,17 @@ inline V relax_ratio(double M2, V coef, double dtp, V s_tr) {
   return sel(series, r, 1.0 / vsqrt(1.0 + x));
 }
 
-// relax_vector of bond_forces.cpp
+// relax_vector of bond_forces.cpp. Its early return for a zero strain needs no select here: at
+// g2 = 0 the ratio is exactly 1, so vp gains +0.0 (vp >= +0), the strain is multiplied by 1 and
+// the work is +0.0, the scalar code's values bit for bit.
 inline V relax_vec(double M, V coef, double dtp, V3& strain, V& vp) {
   const V g2 = sqnorm(strain);
-  const Mask nz = g2 != 0.0;
   const V g_tr = vsqrt(g2);
   const V r = relax_ratio(2.0 * M, coef, dtp, M * g_tr);
   const V g = g_tr * r;
-  vp = sel(nz, vp + (g_tr - g), vp);
-  strain = sel3(nz, mul(strain, r), strain);
-  return sel(nz, 0.5 * M * (g2 - g * g), splat(0.0));
+  vp = vp + (g_tr - g);
+  strain = mul(strain, r);
+  return 0.5 * M * (g2 - g * g);
 }
 
 // rotate_into_plane of vec.hpp
@@ -201,8 +201,11 @@ inline void rotate_into_plane(V3& v, const V3& n) {
 
 }  // namespace
 
+static_assert(kCreepLanes % W == 0, "the creep partial sums split into whole vectors");
+constexpr int kCreepVectors = kCreepLanes / W;
+
 double SNOWDEM_SIMD_NAME(const BondKernelArgs& a, std::size_t begin, std::size_t end) {
-  double creep = 0.0;
+  V creep_sums[kCreepVectors] = {};  // partial sum L of bond_simd.hpp is lane L % W of vector L / W
   const double dt = a.dt, dtp = a.dtp, E = a.E, G = a.G;
   const double inv_T = 1.0 / a.temperature;
   const double T_max = kIcePointK - 1e-3;
@@ -215,7 +218,7 @@ double SNOWDEM_SIMD_NAME(const BondKernelArgs& a, std::size_t begin, std::size_t
       const char* p = records + (b0 + kPrefetchBlocks * W) * record_bytes;
       for (std::size_t off = 0; off < W * record_bytes; off += 64) __builtin_prefetch(p + off);
     }
-    long long kd[W], kk[W], gi[W], gj[W], si[W], sj[W];
+    long long kd[W], kk[W], gi[W], gj[W];
     bool live[W];
     for (int l = 0; l < W; ++l) {
       // a short last block repeats its last bond: the lanes compute the same values from the
@@ -227,14 +230,11 @@ double SNOWDEM_SIMD_NAME(const BondKernelArgs& a, std::size_t begin, std::size_t
       live[l] = a.intact[k * a.stride_u] != 0;  // broken lanes compute but store nothing
       gi[l] = 3LL * i;
       gj[l] = 3LL * j;
-      si[l] = i;
-      sj[l] = j;
     }
     // ---- loads
     const V3 pi = gather3(a.pos, gi), pj = gather3(a.pos, gj);
     const V3 vi = gather3(a.vel, gi), vj = gather3(a.vel, gj);
     const V3 wi = gather3(a.angvel, gi), wj = gather3(a.angvel, gj);
-    const V ri = gather(a.grain_radius, si), rj = gather(a.grain_radius, sj);
     const bool whole = b0 + W <= end;  // W consecutive bonds
 #ifdef SNOWDEM_SIMD_TILES
     const bool full = whole;
@@ -249,16 +249,16 @@ double SNOWDEM_SIMD_NAME(const BondKernelArgs& a, std::size_t begin, std::size_t
     V3 gam_s = {f0[4], f0[5], f0[6]};
     V gam_t = f0[7];
     V3 gam_b = {f0[8], f0[9], f0[10]};
-    V vp_n = f0[11], vp_s = f0[12], vp_t = f0[13], vp_b = f0[14], age = f0[15];
-    const V sf = gather(a.strength_factor, kd);
+    V vp_n = f0[11], vp_s = f0[12], vp_t = f0[13], vp_b = f0[14];
+    const V inv_L0 = f0[15];
+    const V sf = gather(a.strength_factor, kd), lever = gather(a.lever_i, kd);
 
     // ---- kinematics
     const V3 dx = sub(pj, pi);
     const V dist = vsqrt(sqnorm(dx));
     const V inv_dist = 1.0 / dist;
     const V3 n = {dx.x * inv_dist, dx.y * inv_dist, dx.z * inv_dist};
-    const V inv_L0 = 1.0 / L0;
-    const V li = dist * ri / (ri + rj), lj = dist - li;
+    const V li = dist * lever, lj = dist - li;
     const V3 vrel = sub(sub(vj, cross(wj, mul(lj, n))), add(vi, cross(wi, mul(li, n))));
     const V3 vt = sub(vrel, mul(dot(vrel, n), n));
     rotate_into_plane(gam_s, n);
@@ -270,7 +270,6 @@ double SNOWDEM_SIMD_NAME(const BondKernelArgs& a, std::size_t begin, std::size_t
     gam_t = gam_t + wn * peripheral;
     gam_b = add(gam_b, mul(sub(wrel, mul(wn, n)), peripheral));
     eps_n = (dist - L0) * inv_L0 - vp_n;
-    age = age + dtp;
 
     // ---- creep (eq. 12), with the pressure-melting factor of a compressed neck
     const V A = area(rb);
@@ -299,8 +298,8 @@ double SNOWDEM_SIMD_NAME(const BondKernelArgs& a, std::size_t begin, std::size_t
       const V t_tr = gam_t;
       gam_t = t_tr * relax_ratio(2.0 * G, Cs, dtp, G * t_tr);
       vp_t = vp_t + (t_tr - gam_t);
-      w = w + 0.5 * G * (t_tr * t_tr - gam_t * gam_t) * polar_over_r2(rb) * L0;
-      w = w + relax_vec(E, Cu, dtp, gam_b, vp_b) * inertia_over_r2(rb) * L0;
+      w = w + 0.5 * G * (t_tr * t_tr - gam_t * gam_t) * (0.5 * A) * L0;
+      w = w + relax_vec(E, Cu, dtp, gam_b, vp_b) * (0.25 * A) * L0;
     }
     if (a.growth) {  // neck growth by pressure sintering (eq. 16)
       const V R = cap;
@@ -329,7 +328,8 @@ double SNOWDEM_SIMD_NAME(const BondKernelArgs& a, std::size_t begin, std::size_t
     const V3 sb = mul(E, gam_b);
     const V snA = sn * A2;
     const V3 F = add(mul(snA, n), mul(ts, A2));
-    const V3 Mo = add(mul(tt * polar_over_r(rb), n), mul(sb, inertia_over_r(rb)));
+    const V A2r = A2 * rb;
+    const V3 Mo = add(mul(tt * (0.5 * A2r), n), mul(sb, 0.25 * A2r));
     const V3 nxF = cross(n, F);
     const V3 Ti = add(mul(li, nxF), Mo), Tj = sub(mul(lj, nxF), Mo);
 
@@ -353,7 +353,7 @@ double SNOWDEM_SIMD_NAME(const BondKernelArgs& a, std::size_t begin, std::size_t
     // ---- stores (intact lanes only)
     {
       V f1[kFields] = {rb, L0, cap, eps_n, gam_s.x, gam_s.y, gam_s.z, gam_t,
-                       gam_b.x, gam_b.y, gam_b.z, vp_n, vp_s, vp_t, vp_b, age};
+                       gam_b.x, gam_b.y, gam_b.z, vp_n, vp_s, vp_t, vp_b, inv_L0};
       bool all_live = true;
       for (int l = 0; l < W; ++l) all_live &= live[l];
       store_state(a.state, kd, full && all_live, live, f1);  // whole rows only if every lane is intact
@@ -369,10 +369,16 @@ double SNOWDEM_SIMD_NAME(const BondKernelArgs& a, std::size_t begin, std::size_t
       scatter3(a.Ti, k3, Ti, live);
       scatter3(a.Tj, k3, Tj, live);
     }
-    for (int l = 0; l < W; ++l)
-      if (live[l] && b0 + l < end) creep += w[l];  // in bond order, each bond once
+    {  // each intact bond once (a short block's repeated lanes add +0.0, which changes no sum)
+      Mask counted;
+      for (int l = 0; l < W; ++l) counted[l] = live[l] && b0 + l < end ? -1 : 0;
+      V& sums = creep_sums[((b0 - begin) / W) % kCreepVectors];
+      sums = sums + sel(counted, w, splat(0.0));
+    }
     for (int l = 0; l < W; ++l) a.mode[kk[l]] = live[l] ? static_cast<std::uint8_t>(mode[l]) : kBrokenBond;
   }
+  double creep = 0.0;
+  for (int L = 0; L < kCreepLanes; ++L) creep += creep_sums[L / W][L % W];
   return creep;
 }
 

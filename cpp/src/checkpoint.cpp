@@ -17,8 +17,9 @@ namespace snowdem {
 namespace {
 
 constexpr std::uint64_t kMagic = 0x534E4F5744454D31ULL;  // "SNOWDEM1"
-// 2: a checksum closes the state; 3: bonds split into Bond and BondHistory
-constexpr std::uint32_t kStateVersion = 3;
+// 2: a checksum closes the state; 3: bonds split into Bond and BondHistory; 4: Bond keeps
+// 1 / length and the lever of grain i instead of a running age
+constexpr std::uint32_t kStateVersion = 4;
 
 // 64-bit FNV-1a over the state bytes: any damaged or truncated state is refused before it is
 // parsed (a flipped bit in an energy term was otherwise read back as inf: found by fuzzing).

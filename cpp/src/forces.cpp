@@ -325,7 +325,8 @@ void System::form_bonds_() {
     Bond b;
     b.i = i;
     b.j = j;
-    b.length = dist;
+    b.set_length(dist);
+    b.set_lever(ri, rj);
     b.cap_radius = std::min(ri, rj);
     const double d_eff = std::max(0.0, ri + rj - dist - h.offset);
     double rb = std::sqrt(ri * rj / (ri + rj) * d_eff);

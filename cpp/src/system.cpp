@@ -221,7 +221,8 @@ System::System(const Sample& sample, const SystemConfig& config) : cfg_(config) 
       bd.i = i;
       bd.j = j;
       bd.radius = sample.bond_radii[b];
-      bd.length = (st_.pos[j] - st_.pos[i]).norm();
+      bd.set_length((st_.pos[j] - st_.pos[i]).norm());
+      bd.set_lever(st_.radius[i], st_.radius[j]);
       bd.cap_radius = std::min(st_.radius[i], st_.radius[j]);
       if (!(bd.length > 0.0))
         throw std::invalid_argument("bonds[" + std::to_string(b) + "] joins two grains at the same position");

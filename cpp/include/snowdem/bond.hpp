@@ -31,7 +31,8 @@ enum class CreepIntegrator : int { Exact = 0, Implicit = 1, Explicit = 2 };
 
 // A bond's state is kept in two records, split by how often the step touches them (issue 8):
 // Bond holds what the bond kernel reads and writes every step -- the pair, whether it is
-// intact, the 16 doubles of its mechanical state and its strength -- 152 bytes, contiguous;
+// intact, the 16 doubles of its mechanical state, its strength and the lever of grain i --
+// 160 bytes, contiguous;
 // BondHistory (same index) holds what only formation, fracture and broken pairs use. Before
 // the split one 232-byte record streamed through the caches whole every step.
 struct Bond {
@@ -53,8 +54,17 @@ struct Bond {
   double vp_s = 0.0;
   double vp_t = 0.0;
   double vp_b = 0.0;
-  double age = 0.0;          // physical time since formation (s)
+  double inv_length = 0.0;   // 1 / length, set with it (set_length): the kernels multiply by it
   double strength_factor = 1.0; // strength relative to the ice strengths (new, weak necks)
+  double lever_i = 0.5;      // r_i / (r_i + r_j): grain i's share of the centre distance
+  // The bond's age is not kept: it is the time since BondHistory::formed_at (to broken_at once
+  // broken), which output derives; summing the step each step only accumulated round-off.
+
+  void set_length(double L) {
+    length = L;
+    inv_length = 1.0 / L;
+  }
+  void set_lever(double ri, double rj) { lever_i = ri / (ri + rj); }
 };
 
 // The rest of a bond's record: when it formed and broke, how, and the collision state of the

@@ -19,6 +19,11 @@ constexpr int kBondStateDoubles = 16;
 // Below this x = 2 M coef dt |s_tr|^2 both kernels relax a stress by a series (bond.hpp,
 // relax_ratio_cubic) instead of a division and a square root.
 constexpr double kRelaxSeriesLimit = 1e-4;
+// Every kernel sums a thread's creep work in this many partial sums, bond k of the thread's
+// range [begin, end) into sum (k - begin) % kCreepLanes, and adds the sums in order at the end:
+// the same rounding in the scalar loop and at every vector width, and no chain of dependent
+// additions through the bond loop (one per bond before, 5-8 % of the vector kernel's time).
+constexpr int kCreepLanes = 8;
 
 struct BondKernelArgs {
   // Bond fields, array-of-structures: field of bond k at ptr[k * stride] (stride in elements
@@ -28,11 +33,12 @@ struct BondKernelArgs {
   const std::int32_t* intact = nullptr;
   // the 16 consecutive doubles of a bond's mechanical state, in the order of Bond (the caller
   // checks the layout): radius, length, cap_radius, eps_n, gam_s (3), gam_t, gam_b (3), vp_n,
-  // vp_s, vp_t, vp_b, age
+  // vp_s, vp_t, vp_b, inv_length (constant: loaded, stored back unchanged)
   double* state = nullptr;
   const double* strength_factor = nullptr;
+  const double* lever_i = nullptr;  // r_i / (r_i + r_j)
   // grains, (n, 3) packed
-  const double *pos = nullptr, *vel = nullptr, *angvel = nullptr, *grain_radius = nullptr;
+  const double *pos = nullptr, *vel = nullptr, *angvel = nullptr;
   // per-bond outputs of the intact bonds: force on i, torques on i and j (nb, 3); failure mode
   // (0 = none, else BondFailure, booked by the caller); kBrokenBond marks a bond that was
   // broken already (left untouched, for the caller's contact kernel)
@@ -48,7 +54,8 @@ struct BondKernelArgs {
 
 constexpr std::uint8_t kBrokenBond = 255;
 
-// Update the intact bonds among [begin, end); returns their creep work (J) summed in bond order.
+// Update the intact bonds among [begin, end); returns their creep work (J), summed as kCreepLanes
+// says.
 // W lanes per instruction: 2 (SSE2), 4 (AVX2), 8 (AVX-512).
 double bond_kernel_sse2(const BondKernelArgs& a, std::size_t begin, std::size_t end);
 double bond_kernel_avx2(const BondKernelArgs& a, std::size_t begin, std::size_t end);
