@@ -351,11 +351,11 @@ double SNOWDEM_SIMD_NAME(const BondKernelArgs& a, std::size_t begin, std::size_t
     }
 
     // ---- stores (intact lanes only)
+    bool all_live = true;
+    for (int l = 0; l < W; ++l) all_live &= live[l];
     {
       V f1[kFields] = {rb, L0, cap, eps_n, gam_s.x, gam_s.y, gam_s.z, gam_t,
                        gam_b.x, gam_b.y, gam_b.z, vp_n, vp_s, vp_t, vp_b, inv_L0};
-      bool all_live = true;
-      for (int l = 0; l < W; ++l) all_live &= live[l];
       store_state(a.state, kd, full && all_live, live, f1);  // whole rows only if every lane is intact
     }
     if (whole) {  // whole rows; a lane broken before this step gets its rows from the caller's contact code
@@ -370,10 +370,14 @@ double SNOWDEM_SIMD_NAME(const BondKernelArgs& a, std::size_t begin, std::size_t
       scatter3(a.Tj, k3, Tj, live);
     }
     {  // each intact bond once (a short block's repeated lanes add +0.0, which changes no sum)
-      Mask counted;
-      for (int l = 0; l < W; ++l) counted[l] = live[l] && b0 + l < end ? -1 : 0;
       V& sums = creep_sums[((b0 - begin) / W) % kCreepVectors];
-      sums = sums + sel(counted, w, splat(0.0));
+      if (whole && all_live) {
+        sums = sums + w;
+      } else {
+        Mask counted;
+        for (int l = 0; l < W; ++l) counted[l] = live[l] && b0 + l < end ? -1 : 0;
+        sums = sums + sel(counted, w, splat(0.0));
+      }
     }
     for (int l = 0; l < W; ++l) a.mode[kk[l]] = live[l] ? static_cast<std::uint8_t>(mode[l]) : kBrokenBond;
   }
