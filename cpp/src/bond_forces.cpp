@@ -33,7 +33,7 @@ inline double pressure_melting_factor(const BondLawParams& p, double sigma_n) {
   const double x = p.creep_activation / kGasConstant * (1.0 / p.temperature - 1.0 / Teff);
   // a compressed neck at a few MPa warms by hundredths of a kelvin: a short series is exact
   // to 1e-9 there and avoids an exp per bond and step
-  return x < 0.02 ? 1.0 + x * (1.0 + x * (0.5 + x * (1.0 / 6.0 + x / 24.0))) : std::exp(x);
+  return x < 0.02 ? 1.0 + x * (1.0 + x * (0.5 + x * (1.0 / 6.0 + x * (1.0 / 24.0)))) : std::exp(x);
 }
 
 // Relax the magnitude of a vector strain component (shear, bending), keeping its direction.

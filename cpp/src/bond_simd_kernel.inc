@@ -1,6 +1,7 @@
 // The intact-bond update of bond_forces.cpp, W bonds per instruction. Included by
 // bond_simd_{sse2,avx2,avx512}.cpp, which define SNOWDEM_SIMD_W, SNOWDEM_SIMD_NAME,
-// SNOWDEM_SIMD_SQRT(v) and, where whole-row tiles pay, SNOWDEM_SIMD_TILES.
+// SNOWDEM_SIMD_SQRT(v), SNOWDEM_SIMD_ANY(m) (non-zero if any lane's sign bit is set) and, where
+// whole-row tiles pay, SNOWDEM_SIMD_TILES.
 //
 // Every line repeats the scalar kernel's arithmetic in the scalar kernel's order (Eigen's 3-vector
 // dot, norm and cross products evaluate left to right), so the lanes round exactly like the
@@ -155,11 +156,8 @@ inline void store_state(double* base, const long long* kd, bool full, const bool
   }
 }
 
-inline bool any(Mask m) {
-  for (int l = 0; l < W; ++l)
-    if (m[l]) return true;
-  return false;
-}
+// any lane set: the sign bits in one instruction (a loop over the lanes tested them one by one)
+inline bool any(Mask m) { return SNOWDEM_SIMD_ANY(m) != 0; }
 
 // The section constants of bond.hpp from the area: bond_inertia_over_r2(r) = 0.25 pi r r is
 // 0.25 * area(r) to the last bit, and bond_inertia_over_r(r) = 0.25 * (area(r) * r) (a factor
@@ -281,11 +279,12 @@ double SNOWDEM_SIMD_NAME(const BondKernelArgs& a, std::size_t begin, std::size_t
       const V x = a.q_over_r * (inv_T - 1.0 / Teff);
       const Mask active = sig < 0.0;
       const Mask series = x < 0.02;
-      const V f = 1.0 + x * (1.0 + x * (0.5 + x * (1.0 / 6.0 + x / 24.0)));
+      const V f = 1.0 + x * (1.0 + x * (0.5 + x * (1.0 / 6.0 + x * (1.0 / 24.0))));
       fpm = sel(active, f, fpm);
       const Mask need_exp = active & ~series;
-      for (int l = 0; l < W; ++l)
-        if (need_exp[l]) fpm[l] = std::exp(x[l]);
+      if (any(need_exp))
+        for (int l = 0; l < W; ++l)
+          if (need_exp[l]) fpm[l] = std::exp(x[l]);
     }
     const V Cu = a.creep_uniaxial * fpm, Cs = a.creep_shear * fpm;
     const V e_tr = eps_n;
