@@ -378,7 +378,13 @@ double SNOWDEM_SIMD_NAME(const BondKernelArgs& a, std::size_t begin, std::size_t
         sums = sums + sel(counted, w, splat(0.0));
       }
     }
-    for (int l = 0; l < W; ++l) a.mode[kk[l]] = live[l] ? static_cast<std::uint8_t>(mode[l]) : kBrokenBond;
+    if (whole && all_live) {  // one narrowing store of the W failure modes
+      typedef std::uint8_t Bytes __attribute__((vector_size(W)));
+      const Bytes m8 = __builtin_convertvector(mode, Bytes);
+      __builtin_memcpy(a.mode + b0, &m8, W);
+    } else {
+      for (int l = 0; l < W; ++l) a.mode[kk[l]] = live[l] ? static_cast<std::uint8_t>(mode[l]) : kBrokenBond;
+    }
   }
   double creep = 0.0;
   for (int L = 0; L < kCreepLanes; ++L) creep += creep_sums[L / W][L % W];
