@@ -155,11 +155,10 @@ void System::index_wall_slots_() {
 // grain, as second grain, bonds likewise, walls in wall order) with gravity, Cundall damping
 // and -- in a step -- the second half kick: one parallel region, where these were one per wall
 // and three more (a short step is dominated by the regions' start and end).
-void System::walls_and_gather_(Kick* kick) {
+System::GatherSums System::walls_and_gather_(bool kick, double h) {
   if (!wall_slots_valid_) index_wall_slots_();
   const std::size_t nw = walls_.size(), nt = static_cast<std::size_t>(nthreads_);
   const bool damp = cfg_.local_damping > 0.0;
-  const double h = kick ? kick->h : 0.0;
   wall_dissipation_.assign(nw * nt, Dissipation());
   gather_sums_.assign(nt, GatherSums());
 #pragma omp parallel num_threads(nthreads_)
@@ -193,17 +192,14 @@ void System::walls_and_gather_(Kick* kick) {
       ledger_.contact_damping += d.damping;
     }
   }
-  if (kick) {
-    kick->vmax2 = 0.0;
-    kick->bad = 0;
-  }
-  for (const GatherSums& sums : gather_sums_) {  // in thread order
+  GatherSums all;
+  for (const GatherSums& sums : gather_sums_) {  // in thread order, into the ledger thread by thread
     if (damp) ledger_.global_damping += sums.damping;
-    if (kick) {
-      kick->vmax2 = std::max(kick->vmax2, sums.vmax2);
-      kick->bad += sums.bad;
-    }
+    all.damping += sums.damping;
+    all.vmax2 = std::max(all.vmax2, sums.vmax2);
+    all.bad += sums.bad;
   }
+  return all;
 }
 
 // Each grain's forces from its slots (in the parallel region of walls_and_gather_, this
@@ -292,7 +288,7 @@ void System::gather_grains_(double h, GatherSums& sums) {
   sums = s;
 }
 
-void System::compute_forces_(Kick* kick) {
+System::GatherSums System::compute_forces_(bool kick, double h) {
   if (pair_law_.kind == ContactLawKind::Hertz) {
     pair_forces_<ContactLawKind::Hertz>();
     bond_forces_<ContactLawKind::Hertz>();
@@ -301,7 +297,7 @@ void System::compute_forces_(Kick* kick) {
     bond_forces_<ContactLawKind::Ice>();
   }
   if (cfg_.physics.bond_formation && dt_ > 0.0) form_bonds_();
-  walls_and_gather_(kick);
+  return walls_and_gather_(kick, h);
 }
 
 // Lasting contacts (flagged by the pair kernel) sinter into bonds. The new bond starts with

@@ -760,13 +760,11 @@ void System::step() {
   if (needs_rebuild_(std::sqrt(disp2))) rebuild_neighbors();
 
   // forces, then the second half kick and the health figures, in the gather's pass
-  Kick kick;
-  kick.h = h;
-  compute_forces_(&kick);
+  const GatherSums health = compute_forces_(true, h);
   ++step_;
   time_ += dt_;
   physical_time_ += dt_ * time_scale_;
-  check_health_(kick.vmax2, kick.bad == 0);
+  check_health_(health.vmax2, health.bad == 0);
   if (step_ % cfg_.energy_check_interval == 0) {
     check_energy_();
     if (cfg_.physics.bond_aging || (cfg_.physics.sintering_growth && cfg_.physics.creep)) refresh_stability_();

@@ -200,22 +200,20 @@ class System {
   void select_bond_kernel_();
   BondKernelFn active_bond_kernel_() const;
   bool needs_rebuild_(double max_displacement) const;  // since the last neighbour build
-  // The grains' second half kick and its health figures, when compute_forces_ does it (step).
-  struct Kick {
-    double h = 0.0;      // half time step
-    double vmax2 = 0.0;  // largest squared speed after the kick
-    int bad = 0;         // grains with a non-finite position, velocity or spin
+  // What the gather sums besides the forces: Cundall damping work and, with the second half
+  // kick (step), the largest squared speed after it and the grains with a non-finite position,
+  // velocity or spin. One thread's share, or all threads' combined in thread order.
+  struct GatherSums {
+    double damping = 0.0, vmax2 = 0.0;
+    int bad = 0;
   };
-  void compute_forces_(Kick* kick = nullptr);
+  // kick: also the second half kick over h (half a time step), in the gather's pass
+  GatherSums compute_forces_(bool kick = false, double h = 0.0);
   void evaluate_forces_();
   template <ContactLawKind L> void pair_forces_();
   template <ContactLawKind L> void bond_forces_();
   template <ContactLawKind L> void wall_forces_(Wall& w, Dissipation& dis);
-  void walls_and_gather_(Kick* kick);
-  struct GatherSums {  // one thread's share of the gather: damping work, largest speed, bad grains
-    double damping = 0.0, vmax2 = 0.0;
-    int bad = 0;
-  };
+  GatherSums walls_and_gather_(bool kick, double h);
   template <bool kDamp, bool kKick> void gather_grains_(double h, GatherSums& sums);
   void index_wall_slots_();
   void reset_pair_slots_();
