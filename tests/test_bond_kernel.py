@@ -77,6 +77,10 @@ CASES = {
     "fracture_nominal": dict(tensile_strength=2e4, compressive_strength=2e5, time_scale=1e3),
     "fracture_peripheral": dict(tensile_strength=2e4, compressive_strength=2e5, fracture_criterion="peripheral",
                                 contact_law="hertz"),
+    # multi-rate creep: the creep steps span 7 (5) steps, the steps between skip creep, pressure
+    # melting and growth
+    "creep_interval": dict(time_scale=1e5, creep_interval=7),
+    "fracture_interval": dict(tensile_strength=2e4, compressive_strength=2e5, time_scale=1e3, creep_interval=5),
     # broken bonds heal and lasting contacts sinter new bonds (the bond list grows in the run)
     "healing": dict(tensile_strength=2e4, compressive_strength=2e5, time_scale=1e3,
                     physics={"bond_formation": True}, bond_formation_time=2e-3),

@@ -3,7 +3,7 @@
     python benchmarks/peers/ab.py --build base=/path/to/stage-a --build new=/path/to/stage-b \
         [--sizes 5000] [--threads 1] [--repeats 5] [--steps 1000] [--scene bonded]
 
-Each --build NAME=DIR is a directory that holds an importable ``snowdem`` package (put first
+Each --build NAME=DIR (NAME=DIR:N: run it with creep_interval N) is a directory that holds an importable ``snowdem`` package (put first
 on PYTHONPATH; "installed" means the snowdem the interpreter finds by itself). The builds run
 one after another, interleaved repeat by repeat, each in its own process with
 OMP_NUM_THREADS set, so that the ratios come from the same minutes of a noisy shared machine.
@@ -30,7 +30,7 @@ import common, snowdem_run
 cfg = json.loads(sys.argv[1])
 with open(cfg["scene_file"]) as f:
     sc = json.load(f)
-system = snowdem_run.build(sc, cfg["bonded"], cfg["threads"])
+system = snowdem_run.build(sc, cfg["bonded"], cfg["threads"], creep_interval=cfg["creep_interval"])
 system.run(cfg["warmup"])
 t0 = time.perf_counter()
 system.run(cfg["steps"])
@@ -47,7 +47,7 @@ print(json.dumps({{"loop": loop, "file": __import__("snowdem").__file__,
 """
 
 
-def run_one(build_dir, scene_file, bonded, threads, warmup, steps, state_out):
+def run_one(build_dir, scene_file, bonded, threads, warmup, steps, state_out, creep_interval=1):
     env = dict(os.environ)
     env["OMP_NUM_THREADS"] = str(threads)
     env.setdefault("OMP_WAIT_POLICY", "PASSIVE")
@@ -60,7 +60,7 @@ def run_one(build_dir, scene_file, bonded, threads, warmup, steps, state_out):
         env["PYTHONPATH"] = os.pathsep.join([build_dir] + site.getsitepackages() +
                                             [p for p in env.get("PYTHONPATH", "").split(os.pathsep) if p])
     cfg = dict(scene_file=scene_file, bonded=bonded, threads=threads, warmup=warmup, steps=steps,
-               state_out=state_out)
+               state_out=state_out, creep_interval=creep_interval)
     out = subprocess.run([sys.executable, *flags, "-c", CHILD.format(here=HERE), json.dumps(cfg)], env=env,
                          capture_output=True, text=True, check=True)
     return json.loads(out.stdout.strip().splitlines()[-1])
@@ -82,7 +82,8 @@ def compare_states(a, b):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--build", action="append", required=True, help="NAME=DIR (or NAME=installed)")
+    ap.add_argument("--build", action="append", required=True,
+                    help="NAME=DIR (or NAME=installed); NAME=DIR:N runs that build with creep_interval N")
     ap.add_argument("--sizes", type=int, nargs="+", default=[5000])
     ap.add_argument("--threads", type=int, nargs="+", default=[1])
     ap.add_argument("--repeats", type=int, default=3)
@@ -91,7 +92,15 @@ def main():
     ap.add_argument("--scene", choices=["bonded", "unbonded"], default="bonded")
     ap.add_argument("--out", help="JSON file for the raw results")
     args = ap.parse_args()
-    builds = [b.split("=", 1) for b in args.build]
+    builds, intervals = [], {}
+    for spec in args.build:
+        name, d = spec.split("=", 1)
+        head, sep, tail = d.rpartition(":")
+        if sep and tail.isdigit():  # NAME=DIR:N -- the build with multi-rate creep (creep_interval N)
+            d, intervals[name] = head, int(tail)
+        else:
+            intervals[name] = 1
+        builds.append((name, d))
     bonded = args.scene == "bonded"
     results = []
     tmp = tempfile.mkdtemp(prefix="snowdem-ab-")
@@ -105,10 +114,11 @@ def main():
                 for name, d in builds:
                     load = os.getloadavg()[0]
                     st = os.path.join(tmp, f"{name}_{n}_{t}.npz")
-                    res = run_one(d, scene_file, bonded, t, args.warmup, args.steps, st)
+                    res = run_one(d, scene_file, bonded, t, args.warmup, args.steps, st, intervals[name])
                     rate = n * args.steps / res["loop"]
                     rates[name].append(rate)
-                    results.append(dict(build=name, grains=n, threads=t, repeat=r, rate=rate, load=load,
+                    results.append(dict(build=name, creep_interval=intervals[name], grains=n, threads=t, repeat=r,
+                                        rate=rate, load=load,
                                         file=res["file"], intact=res["intact"]))
                     print(f"n={n} thr={t} rep={r} {name:>10s}: {rate:.3e} particle-steps/s "
                           f"(load {load:.2f}, intact {res['intact']}, {res['file']})", flush=True)

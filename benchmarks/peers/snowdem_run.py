@@ -16,8 +16,9 @@ import common
 import snowdem as sd
 
 
-def build(sc, bonded, threads, contact_law="hertz"):
-    """The peer scene as a snowdem System (Hertz law by default, or the ice law)."""
+def build(sc, bonded, threads, contact_law="hertz", creep_interval=1):
+    """The peer scene as a snowdem System (Hertz law by default, or the ice law; creep_interval > 1:
+    multi-rate creep, docs/numerics.md)."""
     pos, radii, bonds, r0 = common.load_packing(sc)
     if bonded:
         sample = sd.Sample(pos, radii, bonds=bonds, bond_radii=np.full(len(bonds), common.BOND_RADIUS))
@@ -27,6 +28,8 @@ def build(sc, bonded, threads, contact_law="hertz"):
                 friction=common.FRICTION, skin=common.SKIN)
     if contact_law == "hertz":
         opts["restitution"] = common.RESTITUTION
+    if creep_interval != 1:
+        opts["creep_interval"] = creep_interval
     system = sd.System(sample, contact_law=contact_law, temperature_c=-10, gravity=(0, 0, -common.GRAVITY),
                        dt=common.DT, threads=threads, physics={"creep": bonded, "fracture": bonded}, **opts)
     wall = dict(friction=common.FRICTION, youngs_modulus=common.YOUNG, poisson_ratio=common.POISSON,
@@ -44,7 +47,7 @@ def main(cfg_path):
     bonded = cfg["bonded"]
     law = cfg.get("contact_law", "hertz")
     t_setup = time.perf_counter()
-    system = build(sc, bonded, cfg["threads"], law)
+    system = build(sc, bonded, cfg["threads"], law, cfg.get("creep_interval", 1))
     system.run(cfg["warmup"])
     setup_s = time.perf_counter() - t_setup
     t0 = time.perf_counter()

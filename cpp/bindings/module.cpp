@@ -365,6 +365,7 @@ PYBIND11_MODULE(_core, m) {
   field(system_config, "ice_friction_law", &SystemConfig::ice_friction_law, "");
   field(system_config, "restitution_reference_velocity", &SystemConfig::restitution_reference_velocity, "");
   field(system_config, "creep_integrator", &SystemConfig::creep_integrator, "");
+  field(system_config, "creep_interval", &SystemConfig::creep_interval, "");
   field(system_config, "tensile_strength", &SystemConfig::tensile_strength, "");
   field(system_config, "compressive_strength", &SystemConfig::compressive_strength, "");
   field(system_config, "max_bond_radius_ratio", &SystemConfig::max_bond_radius_ratio, "");

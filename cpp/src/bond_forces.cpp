@@ -144,6 +144,23 @@ void System::bond_forces_() {
   const double dt = dt_;
   const BondLawParams& p = bond_law_;
   const double dtp = dt * time_scale_;  // physical time of this step
+  // Multi-rate creep (SystemConfig::creep_interval): the creep update runs in every N-th step,
+  // over the physical time gathered since the last one. A force evaluation without a step
+  // (dt = 0) gathers nothing and leaves the creep alone.
+  const long N = cfg_.creep_interval;
+  bool creep_now = true;
+  double dtp_creep = dtp;
+  if (N > 1) {
+    creep_now = false;
+    if (dt > 0.0) {
+      creep_pending_ += dtp;
+      if ((step_ + 1) % N == 0) {
+        creep_now = true;
+        dtp_creep = creep_pending_;
+        creep_pending_ = 0.0;
+      }
+    }
+  }
   const double E = p.E, G = p.G;
   std::vector<BondAcc> tl(nthreads_);
 
@@ -168,7 +185,8 @@ void System::bond_forces_() {
     a.pos = st_.pos[0].data(); a.vel = st_.vel[0].data(); a.angvel = st_.angvel[0].data();
     a.F = bond_F_[0].data(); a.Ti = bond_Ti_[0].data(); a.Tj = bond_Tj_[0].data();
     a.mode = bond_mode_.data();
-    a.dt = dt; a.dtp = dtp; a.E = E; a.G = G;
+    a.dt = dt; a.dtp = dtp_creep; a.E = E; a.G = G;
+    a.creep_step = creep_now;
     a.creep_uniaxial = p.creep_uniaxial; a.creep_shear = p.creep_shear;
     a.growth = p.growth; a.fracture = p.fracture; a.nominal_fracture = p.nominal_fracture;
     a.pressure_melting = p.pressure_melting;
@@ -288,22 +306,22 @@ void System::bond_forces_() {
       // creep (eq. 12), then neck growth by pressure sintering (eq. 16). Each component relaxes
       // its strain by the ratio sigma / s_tr; the released energy 0.5 (s_tr^2 - s^2) / M is
       // written 0.5 M (e_tr^2 - e^2), so no division by a modulus is left.
-      if (p.creep) {
+      if (p.creep && creep_now) {
         const double A = bond_area(rb);
         const double fpm = pressure_melting_factor(p, E * b.eps_n);
         const double Cu = p.creep_uniaxial * fpm, Cs = p.creep_shear * fpm;
         const double e_tr = b.eps_n;
-        b.eps_n = e_tr * relax_ratio(p.ice, p.integrator, E, Cu, dtp, E * e_tr, E * eps_old);
+        b.eps_n = e_tr * relax_ratio(p.ice, p.integrator, E, Cu, dtp_creep, E * e_tr, E * eps_old);
         const double dvp = e_tr - b.eps_n;
         b.vp_n += dvp;
         double w = 0.5 * E * (e_tr * e_tr - b.eps_n * b.eps_n) * A * L0;
-        w += relax_vector(p, G, Cs, dtp, b.gam_s, gs_old, b.vp_s) * A * L0;
+        w += relax_vector(p, G, Cs, dtp_creep, b.gam_s, gs_old, b.vp_s) * A * L0;
         if (p.rotation) {
           const double t_tr = b.gam_t;
-          b.gam_t = t_tr * relax_ratio(p.ice, p.integrator, G, Cs, dtp, G * t_tr, G * gt_old);
+          b.gam_t = t_tr * relax_ratio(p.ice, p.integrator, G, Cs, dtp_creep, G * t_tr, G * gt_old);
           b.vp_t += t_tr - b.gam_t;
           w += 0.5 * G * (t_tr * t_tr - b.gam_t * b.gam_t) * bond_polar_over_r2(rb) * L0;
-          w += relax_vector(p, E, Cu, dtp, b.gam_b, gb_old, b.vp_b) * bond_inertia_over_r2(rb) * L0;
+          w += relax_vector(p, E, Cu, dtp_creep, b.gam_b, gb_old, b.vp_b) * bond_inertia_over_r2(rb) * L0;
         }
         creep_sums[(k - k_begin) % simd::kCreepLanes] += w;
         if (p.growth && dvp < 0.0) {

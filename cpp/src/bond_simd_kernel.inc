@@ -269,53 +269,57 @@ double SNOWDEM_SIMD_NAME(const BondKernelArgs& a, std::size_t begin, std::size_t
     gam_b = add(gam_b, mul(sub(wrel, mul(wn, n)), peripheral));
     eps_n = (dist - L0) * inv_L0 - vp_n;
 
-    // ---- creep (eq. 12), with the pressure-melting factor of a compressed neck
-    const V A = area(rb);
-    V fpm = splat(1.0);
-    if (a.pressure_melting) {
-      const V sig = E * eps_n;
-      V Teff = a.temperature + a.melting_slope * (-sig);
-      Teff = sel(T_max < Teff, splat(T_max), Teff);
-      const V x = a.q_over_r * (inv_T - 1.0 / Teff);
-      const Mask active = sig < 0.0;
-      const Mask series = x < 0.02;
-      const V f = 1.0 + x * (1.0 + x * (0.5 + x * (1.0 / 6.0 + x * (1.0 / 24.0))));
-      fpm = sel(active, f, fpm);
-      const Mask need_exp = active & ~series;
-      if (any(need_exp))
-        for (int l = 0; l < W; ++l)
-          if (need_exp[l]) fpm[l] = std::exp(x[l]);
-    }
-    const V Cu = a.creep_uniaxial * fpm, Cs = a.creep_shear * fpm;
-    const V e_tr = eps_n;
-    eps_n = e_tr * relax_ratio(2.0 * E, Cu, dtp, E * e_tr);
-    const V dvp = e_tr - eps_n;
-    vp_n = vp_n + dvp;
-    V w = 0.5 * E * (e_tr * e_tr - eps_n * eps_n) * A * L0;
-    w = w + relax_vec(G, Cs, dtp, gam_s, vp_s) * A * L0;
-    {
-      const V t_tr = gam_t;
-      gam_t = t_tr * relax_ratio(2.0 * G, Cs, dtp, G * t_tr);
-      vp_t = vp_t + (t_tr - gam_t);
-      w = w + 0.5 * G * (t_tr * t_tr - gam_t * gam_t) * (0.5 * A) * L0;
-      w = w + relax_vec(E, Cu, dtp, gam_b, vp_b) * (0.25 * A) * L0;
-    }
-    if (a.growth) {  // neck growth by pressure sintering (eq. 16)
-      const V R = cap;
-      const V rcap = a.max_radius_ratio * R;
-      const Mask grow = (dvp < 0.0) & (rb < rcap);
-      if (any(grow)) {
-        V h2 = R * R - rb * rb;
-        h2 = sel(h2 < 0.0, splat(0.0), h2);
-        const V hgt = vsqrt(h2);
-        V hnew = hgt + dvp * L0 * a.growth_factor;
-        hnew = sel(hnew < 0.0, splat(0.0), hnew);
-        V rnew = vsqrt(R * R - hnew * hnew);
-        rnew = sel(rcap < rnew, rcap, rnew);
-        const V f = rnew / rb;
-        gam_t = sel(grow, gam_t * f, gam_t);
-        gam_b = sel3(grow, mul(gam_b, f), gam_b);
-        rb = sel(grow, rnew, rb);
+    // ---- creep (eq. 12), with the pressure-melting factor of a compressed neck; with multi-rate
+    // creep not in the steps between creep updates
+    V w = splat(0.0);  // creep work
+    if (a.creep_step) {
+      const V A = area(rb);
+      V fpm = splat(1.0);
+      if (a.pressure_melting) {
+        const V sig = E * eps_n;
+        V Teff = a.temperature + a.melting_slope * (-sig);
+        Teff = sel(T_max < Teff, splat(T_max), Teff);
+        const V x = a.q_over_r * (inv_T - 1.0 / Teff);
+        const Mask active = sig < 0.0;
+        const Mask series = x < 0.02;
+        const V f = 1.0 + x * (1.0 + x * (0.5 + x * (1.0 / 6.0 + x * (1.0 / 24.0))));
+        fpm = sel(active, f, fpm);
+        const Mask need_exp = active & ~series;
+        if (any(need_exp))
+          for (int l = 0; l < W; ++l)
+            if (need_exp[l]) fpm[l] = std::exp(x[l]);
+      }
+      const V Cu = a.creep_uniaxial * fpm, Cs = a.creep_shear * fpm;
+      const V e_tr = eps_n;
+      eps_n = e_tr * relax_ratio(2.0 * E, Cu, dtp, E * e_tr);
+      const V dvp = e_tr - eps_n;
+      vp_n = vp_n + dvp;
+      w = 0.5 * E * (e_tr * e_tr - eps_n * eps_n) * A * L0;
+      w = w + relax_vec(G, Cs, dtp, gam_s, vp_s) * A * L0;
+      {
+        const V t_tr = gam_t;
+        gam_t = t_tr * relax_ratio(2.0 * G, Cs, dtp, G * t_tr);
+        vp_t = vp_t + (t_tr - gam_t);
+        w = w + 0.5 * G * (t_tr * t_tr - gam_t * gam_t) * (0.5 * A) * L0;
+        w = w + relax_vec(E, Cu, dtp, gam_b, vp_b) * (0.25 * A) * L0;
+      }
+      if (a.growth) {  // neck growth by pressure sintering (eq. 16)
+        const V R = cap;
+        const V rcap = a.max_radius_ratio * R;
+        const Mask grow = (dvp < 0.0) & (rb < rcap);
+        if (any(grow)) {
+          V h2 = R * R - rb * rb;
+          h2 = sel(h2 < 0.0, splat(0.0), h2);
+          const V hgt = vsqrt(h2);
+          V hnew = hgt + dvp * L0 * a.growth_factor;
+          hnew = sel(hnew < 0.0, splat(0.0), hnew);
+          V rnew = vsqrt(R * R - hnew * hnew);
+          rnew = sel(rcap < rnew, rcap, rnew);
+          const V f = rnew / rb;
+          gam_t = sel(grow, gam_t * f, gam_t);
+          gam_b = sel3(grow, mul(gam_b, f), gam_b);
+          rb = sel(grow, rnew, rb);
+        }
       }
     }
 
@@ -368,7 +372,7 @@ double SNOWDEM_SIMD_NAME(const BondKernelArgs& a, std::size_t begin, std::size_t
       scatter3(a.Ti, k3, Ti, live);
       scatter3(a.Tj, k3, Tj, live);
     }
-    {  // each intact bond once (a short block's repeated lanes add +0.0, which changes no sum)
+    if (a.creep_step) {  // each intact bond once (a short block's repeated lanes add +0.0, which changes no sum)
       V& sums = creep_sums[((b0 - begin) / W) % kCreepVectors];
       if (whole && all_live) {
         sums = sums + w;

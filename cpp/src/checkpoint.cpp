@@ -19,7 +19,9 @@ namespace {
 constexpr std::uint64_t kMagic = 0x534E4F5744454D31ULL;  // "SNOWDEM1"
 // 2: a checksum closes the state; 3: bonds split into Bond and BondHistory; 4: Bond keeps
 // 1 / length and the lever of grain i instead of a running age
-constexpr std::uint32_t kStateVersion = 4;
+constexpr std::uint32_t kStateVersion = 5;
+// Version 4 (before multi-rate creep) is read too: it had no creep time pending.
+constexpr std::uint32_t kOldestStateVersion = 4;
 
 // 64-bit FNV-1a over the state bytes: any damaged or truncated state is refused before it is
 // parsed (a flipped bit in an energy term was otherwise read back as inf: found by fuzzing).
@@ -102,6 +104,7 @@ std::string System::save_state() const {
   w.pod(pair_law_); w.pod(bond_law_.creep); w.pod(bond_law_.growth); w.pod(bond_law_.fracture);
   w.pod(bond_law_.pressure_melting); w.pod(bond_law_.rotation); w.pod(bond_law_.aging);
   w.pod(bond_law_.heal); w.pod(bond_law_.inv_time_scale); w.pod(bonds_healed_);
+  w.pod(creep_pending_);
   w.pod(fnv1a(w.out.data(), w.out.size()));
   return w.out;
 }
@@ -137,9 +140,9 @@ void System::load_state_(const std::string& full) {
   std::memcpy(&magic, full.data(), sizeof(magic));
   if (magic != kMagic) throw std::invalid_argument("not a snowdem checkpoint (bad magic number)");
   std::memcpy(&version, full.data() + sizeof(magic), sizeof(version));
-  if (version != kStateVersion)
+  if (version < kOldestStateVersion || version > kStateVersion)
     throw std::invalid_argument("checkpoint state version " + std::to_string(version) + " is not supported (this build reads " +
-                                std::to_string(kStateVersion) + ")");
+                                std::to_string(kOldestStateVersion) + " to " + std::to_string(kStateVersion) + ")");
   std::memcpy(&sum, full.data() + full.size() - sizeof(sum), sizeof(sum));
   if (sum != fnv1a(full.data(), full.size() - sizeof(sum)))
     throw std::invalid_argument("checkpoint data is truncated or damaged (checksum mismatch)");
@@ -179,6 +182,8 @@ void System::load_state_(const std::string& full) {
   r.pod(pair_law_); r.pod(bond_law_.creep); r.pod(bond_law_.growth); r.pod(bond_law_.fracture);
   r.pod(bond_law_.pressure_melting); r.pod(bond_law_.rotation); r.pod(bond_law_.aging);
   r.pod(bond_law_.heal); r.pod(bond_law_.inv_time_scale); r.pod(bonds_healed_);
+  creep_pending_ = 0.0;
+  if (version >= 5) r.pod(creep_pending_);
   if (r.at != data.size()) throw std::invalid_argument("checkpoint data has trailing bytes: damaged");
   // structure: every array the size of the grains, every index in range (a damaged state must
   // not send the force loops out of bounds)
@@ -204,6 +209,7 @@ void System::load_state_(const std::string& full) {
   }
   check(std::isfinite(dt_) && dt_ > 0.0 && dt_crit_ > 0.0 && std::isfinite(time_scale_) && time_scale_ >= 1.0,
         "time step or time scale");
+  check(std::isfinite(creep_pending_) && creep_pending_ >= 0.0, "creep time pending");
   st_ = std::move(st);
   nl_ = std::move(nl);
   bonds_ = std::move(bonds);

@@ -115,6 +115,13 @@ System::System(const Sample& sample, const SystemConfig& config) : cfg_(config) 
       c.creep_integrator != "explicit")
     throw std::invalid_argument("creep_integrator = '" + c.creep_integrator +
                                 "' is not known: choose 'exact', 'implicit' or 'explicit'");
+  require(c.creep_interval >= 1 && c.creep_interval <= kMaxCreepInterval, "creep_interval", double(c.creep_interval),
+          "it must lie in [1, " + std::to_string(kMaxCreepInterval) + "] steps (1 = creep every step)");
+  if (c.creep_interval > 1 && (c.creep_integrator != "exact" || c.ice.creep_law != CreepLaw::Power))
+    throw std::invalid_argument("creep_interval = " + std::to_string(c.creep_interval) +
+                                " needs creep_integrator = 'exact' and the power creep law (got '" + c.creep_integrator +
+                                "'" + (c.ice.creep_law == CreepLaw::Power ? "" : " with the sinh law") +
+                                "): only the exact update spans several steps as it spans one");
   if (c.fracture_criterion != "peripheral" && c.fracture_criterion != "nominal")
     throw std::invalid_argument("fracture_criterion = '" + c.fracture_criterion +
                                 "' is not known: choose 'peripheral' or 'nominal'");

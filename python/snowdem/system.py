@@ -32,6 +32,7 @@ SYSTEM_OPTIONS = {
     "ice_friction_law": "ice law: friction from eq. 5 (True) or the constant `friction`",
     "restitution_reference_velocity": "impact speed (m/s) used for the ice-law stability limit",
     "creep_integrator": "'exact' (default), 'implicit' or 'explicit' (paper eq. 12, for comparison)",
+    "creep_interval": "multi-rate creep: update the bonds' creep (with its pressure melting and neck growth) every N steps over the time since the last update, N in [1, 1000] (default 1 = every step; docs/numerics.md)",
     "tensile_strength": "bond tensile strength (Pa)",
     "compressive_strength": "bond compressive strength (Pa)",
     "max_bond_radius_ratio": "cap of the neck radius relative to the smaller grain (0, 1]",

@@ -46,7 +46,10 @@ struct BondKernelArgs {
   std::uint8_t *mode = nullptr;
   // law (exact power-law creep with n = 3, rotation on, no dashpots, no aging: the caller
   // uses the scalar kernel otherwise)
+  // dtp: the physical time the creep update spans; creep_step false: no creep, pressure melting
+  // or neck growth in this step (multi-rate creep, SystemConfig::creep_interval)
   double dt = 0, dtp = 0, E = 0, G = 0, creep_uniaxial = 0, creep_shear = 0;
+  bool creep_step = true;
   bool growth = false, fracture = false, nominal_fracture = false, pressure_melting = false;
   double temperature = 0, melting_slope = 0, q_over_r = 0;  // pressure melting
   double tensile_strength = 0, compressive_strength = 0, max_radius_ratio = 1, growth_factor = 1;

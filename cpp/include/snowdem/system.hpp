@@ -37,6 +37,8 @@ struct Physics {
 
 // Most OpenMP threads a System may ask for (more than that cannot help and may not be creatable).
 constexpr int kMaxThreads = 256;
+// Largest creep_interval: beyond it the elastic strain of a loaded bond runs far ahead of its creep.
+constexpr long kMaxCreepInterval = 1000;
 // Largest time scale S: beyond it a step spans more physical time than any rate law resolves.
 constexpr double kMaxTimeScale = 1e12;
 
@@ -67,6 +69,12 @@ struct SystemConfig {
   double restitution_reference_velocity = 1.0;  // m/s, impact speed used for critical dt
   // bonds
   std::string creep_integrator = "exact";  // "exact", "implicit" or "explicit"
+  // Multi-rate creep: the bonds' creep (with the pressure melting that feeds it and the neck
+  // growth it drives) is updated every creep_interval steps, over the physical time since its
+  // last update; elasticity, forces and fracture every step. 1 (default) = every step. Needs the
+  // exact update of the power law, which over N steps at a fixed strain equals N single steps
+  // (docs/numerics.md, "Multi-rate creep").
+  long creep_interval = 1;
   double tensile_strength = 1.1e6;
   double compressive_strength = 10.0e6;
   double max_bond_radius_ratio = 1.0;
@@ -256,6 +264,7 @@ class System {
   std::string dt_crit_mode_;
   double time_ = 0.0, physical_time_ = 0.0, time_scale_ = 1.0;
   long step_ = 0;
+  double creep_pending_ = 0.0;  // physical time the bonds' creep has not been updated for (creep_interval > 1)
   double skin_ = 0.0;
   int nthreads_ = 1;
   double mean_radius_ = 0.0;

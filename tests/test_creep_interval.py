@@ -1,0 +1,170 @@
+"""Multi-rate creep (System option creep_interval = N): the bonds' creep, the pressure melting
+that feeds it and the neck growth it drives are updated every N steps over the physical time
+since the last update; elasticity, forces and fracture every step (docs/numerics.md).
+
+Verified here: at a fixed strain the update over N steps is the closed-form Maxwell relaxation
+(the exact update composes), under loading the scheme converges at first order in (N - 1) with
+the error constant the docs state, a checkpoint taken between two creep updates resumes bit for
+bit, and bad values are refused. The vectorised kernels' bit-identity to the scalar one with
+N > 1 is in test_bond_kernel.py.
+"""
+import struct
+
+import numpy as np
+import pytest
+
+import snowdem as sd
+
+from bonded import bonded_chain
+
+R = 2.5e-3
+RB = 0.5 * R
+L = 2 * R
+NO_GROWTH = {"creep": True, "fracture": False, "sintering_growth": False, "pressure_melting": False}
+T_C = -4.0
+
+
+def _maxwell(sigma0, E, C, t):
+    return sigma0 / np.sqrt(1 + 2 * E * C * sigma0 ** 2 * t)
+
+
+def _held_pair(strain, N, physics=NO_GROWTH, **kw):
+    s = bonded_chain(2, temperature_c=T_C, physics=physics, creep_interval=N, **kw)
+    s.fix([0, 1])
+    s.positions[1, 0] = L * (1 + strain)
+    s.invalidate_forces()
+    return s
+
+
+def test_held_bond_follows_the_closed_form_at_every_creep_update():
+    E = sd.ice.youngs_modulus(T_C)
+    C = sd.ice.neck_creep_rate(1.0, T_C)
+    strain, N = 4e-4, 10
+    sigma0 = E * strain
+    tau = 1.0 / (2 * E * C * sigma0 ** 2)
+    s = _held_pair(strain, N)
+    s.time_scale = (tau / 100) / s.dt  # 400 steps span 4 tau
+    for update in range(40):
+        s.run(N - 1)  # between updates the strain and so the stress stand still
+        between = s.bond_arrays()["normal_stress"][0]
+        expected_before = _maxwell(sigma0, E, C, update * N * s.dt * s.time_scale)
+        assert between == pytest.approx(expected_before, rel=1e-9)
+        s.run(1)  # the update spans the N steps' physical time
+        assert s.bond_arrays()["normal_stress"][0] == pytest.approx(_maxwell(sigma0, E, C, s.physical_time), rel=1e-9)
+    sig = s.bond_arrays()["normal_stress"][0]
+    assert sig < 0.5 * sigma0  # relaxed appreciably (sigma0 / 3 at 4 tau)
+    released = 0.5 * (sigma0 ** 2 - sig ** 2) / E * np.pi * RB ** 2 * L
+    assert s.energy()["dissipated_creep"] == pytest.approx(released, rel=1e-6)
+
+
+def _pulled_pair_history(N, steps=4000, record=16):
+    """A bond stretched at a constant rate to 4e-4 over the run, with creep strong enough that the
+    run spans one relaxation time at the final stress (x = 2 E C dt_phys sigma^2 = 2.5e-4 per step
+    there). The normal stress every `record` steps (a multiple of every N used)."""
+    E = sd.ice.youngs_modulus(T_C)
+    C = sd.ice.neck_creep_rate(1.0, T_C)
+    s = bonded_chain(2, temperature_c=T_C, physics=NO_GROWTH, creep_interval=N)
+    s.fix([0, 1])
+    dt = s.dt
+    s.velocities[1, 0] = 4e-4 * L / (steps * dt)
+    s.invalidate_forces()
+    sigma_end = E * 4e-4
+    s.time_scale = 1.0 / (2 * E * C * sigma_end ** 2) / (steps * dt)
+    x_end = 2 * E * C * dt * s.time_scale * sigma_end ** 2
+    hist = []
+    for _ in range(steps // record):
+        s.run(record)
+        hist.append(s.bond_arrays()["normal_stress"][0])
+    return np.array(hist), x_end
+
+
+def test_loaded_bond_converges_at_first_order_in_the_interval():
+    ref, x = _pulled_pair_history(1)
+    assert x == pytest.approx(2.5e-4, rel=1e-9)
+    assert ref[-1] < 0.95 * sd.ice.youngs_modulus(T_C) * 4e-4  # creep took a visible part of the load
+    errs = {}
+    for N in (2, 4, 8, 16):
+        hist, _ = _pulled_pair_history(N)
+        errs[N] = np.max(np.abs(hist - ref)) / np.max(np.abs(ref))
+        # the error constant of docs/numerics.md: 0.2 (N - 1) x of the largest stress
+        assert 0.15 < errs[N] / ((N - 1) * x) < 0.25, (N, errs[N])
+    # first order: proportional to N - 1 (1, 3, 7, 15)
+    for a, b in ((2, 4), (4, 8), (8, 16)):
+        assert errs[b] / errs[a] == pytest.approx((b - 1) / (a - 1), rel=0.05)
+
+
+def test_growth_under_compression_gathers_the_interval():
+    # eq. 16 in terms of the accumulated creep shortening holds at every creep update, whatever N
+    phys = dict(NO_GROWTH, sintering_growth=True)
+    s = _held_pair(-6e-4, 8, physics=phys)
+    s.time_scale = 2e4
+    r0 = s.bond_arrays()["radius"][0]
+    for _ in range(5):
+        s.run(200)
+        b = s.bond_arrays()
+        dvp = b["viscoplastic_normal_strain"][0]
+        expected = np.sqrt(R ** 2 - (np.sqrt(R ** 2 - r0 ** 2) + L * dvp) ** 2)
+        assert b["radius"][0] == pytest.approx(expected, rel=1e-9)
+    assert b["radius"][0] > 1.002 * r0
+
+
+def test_checkpoint_between_two_creep_updates_resumes_bit_for_bit():
+    def fresh():
+        return _held_pair(4e-4, 5, physics=dict(NO_GROWTH, sintering_growth=True), time_scale=1e4)
+
+    a = fresh()
+    a.run(13)  # 3 steps of creep time pending
+    state = a.save_state()
+    a.run(12)
+    b = fresh()
+    b.load_state(state)
+    b.run(12)
+    for k in ("normal_stress", "viscoplastic_normal_strain", "radius"):
+        assert a.bond_arrays()[k].tobytes() == b.bond_arrays()[k].tobytes(), k
+    assert a.energy()["dissipated_creep"] == b.energy()["dissipated_creep"]
+
+
+def _fnv1a(data):
+    h = 0xcbf29ce484222325
+    for byte in data:
+        h = ((h ^ byte) * 0x100000001b3) & 0xFFFFFFFFFFFFFFFF
+    return h
+
+
+def test_checkpoint_of_the_previous_version_resumes_with_nothing_pending():
+    # version 4 ended before the pending creep time: the same bytes without it, re-summed
+    a = _held_pair(4e-4, 1, time_scale=1e4)
+    a.run(7)
+    v5 = bytes(a.save_state())
+    magic, version = struct.unpack_from("<QI", v5)
+    assert version == 5
+    body = bytearray(v5[:-16])  # without the pending time (a double) and the checksum
+    struct.pack_into("<I", body, 8, 4)
+    v4 = bytes(body) + struct.pack("<Q", _fnv1a(body))
+    b = _held_pair(4e-4, 1, time_scale=1e4)
+    b.load_state(v4)
+    a.run(5)
+    b.run(5)
+    assert a.bond_arrays()["normal_stress"].tobytes() == b.bond_arrays()["normal_stress"].tobytes()
+
+
+@pytest.mark.parametrize("value", [0, -3, 1001])
+def test_interval_out_of_range_is_refused(value):
+    with pytest.raises(ValueError, match=r"creep_interval = .*\[1, 1000\]"):
+        bonded_chain(2, creep_interval=value)
+
+
+def test_interval_that_is_not_an_integer_is_refused():
+    with pytest.raises(TypeError, match="creep_interval"):
+        bonded_chain(2, creep_interval=2.5)
+
+
+@pytest.mark.parametrize("integrator", ["implicit", "explicit"])
+def test_interval_needs_the_exact_update(integrator):
+    with pytest.raises(ValueError, match=f"creep_interval = 4 needs creep_integrator = 'exact'.*'{integrator}'"):
+        bonded_chain(2, creep_interval=4, creep_integrator=integrator)
+    p = sd.ice.IceParams()
+    p.creep_law = "sinh"
+    with pytest.raises(ValueError, match="creep_interval = 4 .*sinh"):
+        bonded_chain(2, creep_interval=4, ice=p)
+    bonded_chain(2, creep_interval=1, creep_integrator=integrator)  # every step: any integrator
