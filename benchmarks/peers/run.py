@@ -1,7 +1,7 @@
 """Side-by-side speed of snowdem, LAMMPS, LIGGGHTS and YADE on the same scene.
 
     python benchmarks/peers/run.py [--sizes 5000 20000] [--threads 1 2] [--repeats 3]
-                                   [--codes snowdem lammps liggghts yade [snowdem-ice]]
+                                   [--codes snowdem lammps liggghts yade [snowdem-ice] [snowdem-creep8]]
                                    [--scenes unbonded bonded] [--no-install] [--quick]
 
 Installs the peers from Debian if missing (apt-get install lammps liggghts yade; root needed),
@@ -33,7 +33,9 @@ import common  # noqa: E402
 import lammps_scene  # noqa: E402
 
 RESULTS = os.path.join(os.path.dirname(HERE), "results")
-ALL_CODES = ["snowdem", "snowdem-ice", "lammps", "liggghts", "yade"]
+# snowdem-creep8: the bonded scene with multi-rate creep (creep_interval 8, docs/numerics.md)
+ALL_CODES = ["snowdem", "snowdem-ice", "snowdem-creep8", "lammps", "liggghts", "yade"]
+CREEP_INTERVAL = {"snowdem-creep8": 8}
 DEFAULT_CODES = ["snowdem", "lammps", "liggghts", "yade"]
 PEERS = {"lammps": "lmp", "liggghts": "liggghts", "yade": "yade"}
 
@@ -67,7 +69,7 @@ def versions(avail, cwd):
     import snowdem as sd
 
     v = {"snowdem": {"version": sd.__version__, "build": sd.build_info}}
-    v["snowdem-ice"] = v["snowdem"]
+    v["snowdem-ice"] = v["snowdem-creep8"] = v["snowdem"]
     if avail.get("lammps"):
         head = subprocess.run(["lmp", "-h"], capture_output=True, text=True, timeout=60, cwd=cwd).stdout
         m = re.search(r"LAMMPS \((.*?)\)", head) or re.search(r"Simulator - (.*)", head)
@@ -169,6 +171,7 @@ def measure(code, sc, bonded, threads, rep, args, workdir):
     if code.startswith("snowdem"):
         cfg = {"scene": sc, "bonded": bonded, "threads": threads, "warmup": args.warmup,
                "steps": args.steps, "contact_law": "ice" if code == "snowdem-ice" else "hertz",
+               "creep_interval": CREEP_INTERVAL.get(code, 1),
                "out": os.path.join(workdir, tag + ".json"), "final": os.path.join(workdir, tag + ".npy")}
         cpath = os.path.join(workdir, tag + ".cfg.json")
         with open(cpath, "w") as f:
@@ -180,6 +183,7 @@ def measure(code, sc, bonded, threads, rep, args, workdir):
                 r = json.load(f)
             rec.update(loop_seconds=r["loop_seconds"], steps=r["steps"], kinetic_energy=r["kinetic_energy"],
                        setup_seconds=r["setup_seconds"], contact_law=r["contact_law"],
+                       creep_interval=r["creep_interval"],
                        bonds_intact=r["bonds_intact"] if bonded else None,
                        critical_timestep=r["critical_timestep"], critical_mode=r["critical_mode"],
                        engine_memory_bytes=r["memory_bytes_reported"])
@@ -277,6 +281,14 @@ def summarize(rows, reference="snowdem"):
         if ratios and code != reference:
             s["ratio_snowdem_over_code_median"] = float(np.median(ratios))
             s["ratio_min"], s["ratio_max"] = float(min(ratios)), float(max(ratios))
+        # the same with multi-rate creep, where it ran
+        ref8 = {r["repeat"]: r["particle_steps_per_s"] for r in rows
+                if (r["bonded"], r["grains"], r["threads"], r["code"]) == (bonded, n, th, "snowdem-creep8")
+                and "particle_steps_per_s" in r}
+        ratios8 = [ref8[r["repeat"]] / r["particle_steps_per_s"] for r in ok if r["repeat"] in ref8]
+        if ratios8 and not code.startswith("snowdem"):
+            s["ratio_creep8_over_code_median"] = float(np.median(ratios8))
+            s["ratio_creep8_min"], s["ratio_creep8_max"] = float(min(ratios8)), float(max(ratios8))
         out.append(s)
     # memory per grain from the difference between the two sizes (removes the runtime's baseline)
     sizes = sorted({s["grains"] for s in out})
@@ -297,6 +309,7 @@ def _fmt(x, f="{:.2e}"):
 
 
 def markdown(summary, meta, skipped):
+    creep8 = any("ratio_creep8_over_code_median" in s for s in summary)
     L = ["# Peer comparison: snowdem, LAMMPS, LIGGGHTS, YADE on the same scene", "",
          f"Written by `python benchmarks/peers/run.py` on {meta['time']} ({meta['cpus']} cpus, "
          f"{meta['machine']}; 1-min load average {meta['load_average_at_start'][0]:.1f} at start, "
@@ -312,8 +325,9 @@ def markdown(summary, meta, skipped):
          "ranks (mpirun -np). RSS: peak resident memory of the whole process tree (all MPI ranks summed), "
          "including each code's runtime; B/grain: the RSS difference between the two sizes per extra grain.", "",
          "| scene | grains | thr | code | particle-steps/s | (min-max) | snowdem / code | RSS MB | B/grain | "
-         "KE end (J) | contacts/grain | bonds intact | max overlap / r |",
-         "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+         "KE end (J) | contacts/grain | bonds intact | max overlap / r |"
+         + (" snowdem-creep8 / code |" if creep8 else ""),
+         "|---|---|---|---|---|---|---|---|---|---|---|---|---|" + ("---|" if creep8 else "")]
     for s in summary:
         if "error" in s:
             L.append(f"| {s['scene']} | {s['grains']} | {s['threads']} | {s['code']} | failed | | | | | | | | |")
@@ -324,7 +338,10 @@ def markdown(summary, meta, skipped):
                  f"{s['particle_steps_per_s_median']:.2e} | {s['min']:.2e}-{s['max']:.2e} | {ratio} | "
                  f"{s['peak_rss_mb']:.0f} | {_fmt(s.get('marginal_bytes_per_grain'), '{:.0f}')} | "
                  f"{_fmt(s.get('kinetic_energy_end'))} | {_fmt(s.get('touching_unbonded_pairs_per_grain'), '{:.2f}')} | "
-                 f"{_fmt(s.get('bonds_intact'), '{:.0f}')} | {_fmt(s.get('max_overlap_over_mean_radius'))} |")
+                 f"{_fmt(s.get('bonds_intact'), '{:.0f}')} | {_fmt(s.get('max_overlap_over_mean_radius'))} |"
+                 + ((" - |" if "ratio_creep8_over_code_median" not in s else
+                     f" {s['ratio_creep8_over_code_median']:.2f} ({s['ratio_creep8_min']:.2f}-{s['ratio_creep8_max']:.2f}) |")
+                    if creep8 else ""))
     if skipped:
         L += ["", "Not run:", ""] + [f"- {k}: {v}" for k, v in skipped.items()]
     L += ["", "Versions:", ""]
@@ -341,7 +358,8 @@ def main():
     ap.add_argument("--threads", type=int, nargs="+", default=[1, 2])
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--codes", nargs="+", default=DEFAULT_CODES, choices=ALL_CODES,
-                    help="snowdem-ice (snowdem with its ice contact law) is optional")
+                    help="optional: snowdem-ice (snowdem with its ice contact law), snowdem-creep8 (bonded "
+                         "scene with multi-rate creep, creep_interval 8)")
     ap.add_argument("--scenes", nargs="+", default=["unbonded", "bonded"], choices=["unbonded", "bonded"])
     ap.add_argument("--steps", type=int, default=1000, help="timed steps (snowdem, LAMMPS, LIGGGHTS)")
     ap.add_argument("--yade-steps", type=int, default=200, help="timed steps for YADE (about 10x slower)")
@@ -441,6 +459,8 @@ def main():
                 for rep in range(args.repeats):
                     for code in codes:
                         if bonded and code == "liggghts" and not ver.get("liggghts", {}).get("bond_styles"):
+                            continue
+                        if not bonded and code in CREEP_INTERVAL:  # no bonds, no creep: the same run as snowdem
                             continue
                         r = measure(code, scenes_[n], bonded, th, rep, args, args.workdir)
                         rows.append(r)

@@ -3,8 +3,8 @@ peers'). Called by run.py:
 
     python snowdem_run.py CONFIG.json
 
-CONFIG: scene (scene_<n>.json dict), bonded, threads, warmup, steps, contact_law, out (JSON),
-final (npy of final positions).
+CONFIG: scene (scene_<n>.json dict), bonded, threads, warmup, steps, contact_law, creep_interval
+(optional, default 1), out (JSON), final (npy of final positions).
 """
 import json
 import sys
@@ -55,6 +55,7 @@ def main(cfg_path):
     loop = time.perf_counter() - t0
     e = system.energy()
     res = {"loop_seconds": loop, "steps": cfg["steps"], "setup_seconds": setup_s,
+           "creep_interval": cfg.get("creep_interval", 1),
            "dt": system.dt, "critical_timestep": system.critical_timestep(),
            "critical_mode": system.critical_mode,
            "kinetic_energy": e["kinetic_translational"] + e["kinetic_rotational"],

@@ -1,0 +1,116 @@
+"""Speed and accuracy of multi-rate creep (System option creep_interval) on the bonded peer scene.
+
+    python benchmarks/peers/creep_interval.py [--sizes 5000 20000] [--threads 1 2]
+                                              [--intervals 1 2 4 8 16] [--chunks 15] [--chunk-steps 200]
+
+One process per (grains, threads), OMP_NUM_THREADS set: a System per interval, all built from the same scene, are
+stepped in turn chunk by chunk (chunk-steps steps each, after a warm-up), so that every interval
+sees the same minutes of a noisy shared machine; the speed ratio to creep_interval = 1 is taken
+chunk by chunk and its median reported. At the end each System's bond stresses, spins and
+positions are compared with the per-step one's (largest difference over the largest value), next
+to the same figure for a run whose time step differs by 1e-13 (the scene's sensitivity to
+round-off). Writes benchmarks/results/creep_interval.json. Measures only; asserts nothing.
+"""
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, HERE)
+import common  # noqa: E402
+import snowdem_run  # noqa: E402
+
+
+def _state(system):
+    b = system.bond_arrays()
+    return {"positions": np.asarray(system.positions), "angular_velocities": np.asarray(system.angular_velocities),
+            "normal_stress": np.asarray(b["normal_stress"]), "shear_stress": np.asarray(b["shear_stress"]),
+            "radius": np.asarray(b["radius"])}
+
+
+def _difference(a, b):
+    return {k: float(np.max(np.abs(a[k] - b[k])) / max(np.max(np.abs(b[k])), 1e-300)) for k in b}
+
+
+def measure(n, threads, intervals, chunks, chunk_steps, warmup):
+    scene_file = os.path.join(HERE, "work", f"scene_{n}.json")
+    if not os.path.exists(scene_file):
+        sys.exit(f"{scene_file} missing: run benchmarks/peers/run.py once (it writes the packings)")
+    with open(scene_file) as f:
+        sc = json.load(f)
+    systems = {N: snowdem_run.build(sc, True, threads, creep_interval=N) for N in intervals}
+    perturbed = snowdem_run.build(sc, True, threads)
+    perturbed.set_dt(common.DT * (1 + 1e-13))
+    for s in list(systems.values()) + [perturbed]:
+        s.run(warmup)
+    times = {N: [] for N in intervals}
+    for c in range(chunks):
+        order = intervals if c % 2 == 0 else intervals[::-1]  # no interval always first
+        for N in order:
+            t0 = time.perf_counter()
+            systems[N].run(chunk_steps)
+            times[N].append(time.perf_counter() - t0)
+    perturbed.run(chunks * chunk_steps)
+    ref = _state(systems[intervals[0]])
+    out = {"grains": n, "threads": threads, "bonds": sc["bonds"], "steps": warmup + chunks * chunk_steps,
+           "load_average": os.getloadavg()[0], "round_off_sensitivity": _difference(_state(perturbed), ref),
+           "intervals": {}}
+    for N in intervals:
+        ratios = [a / b for a, b in zip(times[intervals[0]], times[N])]
+        rate = n * chunk_steps / statistics.median(times[N])
+        out["intervals"][N] = {"particle_steps_per_s": rate, "speedup_median": statistics.median(ratios),
+                               "speedup_min": min(ratios), "speedup_max": max(ratios),
+                               "kernel": systems[N].bond_kernel,
+                               "difference_to_interval_1": _difference(_state(systems[N]), ref)}
+        print(f"n={n} thr={threads} creep_interval={N:3d}: {rate:.3e} particle-steps/s, x{statistics.median(ratios):.3f} "
+              f"({min(ratios):.2f}-{max(ratios):.2f}) vs 1; normal stress differs by "
+              f"{out['intervals'][N]['difference_to_interval_1']['normal_stress']:.1e} of the largest", flush=True)
+    print(f"  round-off sensitivity (dt x (1 + 1e-13)): normal stress {out['round_off_sensitivity']['normal_stress']:.1e}")
+    return out
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--sizes", type=int, nargs="+", default=[5000, 20000])
+    ap.add_argument("--threads", type=int, nargs="+", default=[1, 2])
+    ap.add_argument("--intervals", type=int, nargs="+", default=[1, 2, 4, 8, 16])
+    ap.add_argument("--chunks", type=int, default=15)
+    ap.add_argument("--chunk-steps", type=int, default=200)
+    ap.add_argument("--warmup", type=int, default=200)
+    ap.add_argument("--cell", action="store_true", help=argparse.SUPPRESS)
+    ap.add_argument("--out", default=os.path.join(HERE, "..", "results", "creep_interval.json"))
+    args = ap.parse_args()
+    if args.intervals[0] != 1:
+        args.intervals = [1] + [N for N in args.intervals if N != 1]
+    if args.cell:  # one (grains, threads) cell, in a process of its own (see below)
+        print(json.dumps(measure(args.sizes[0], args.threads[0], args.intervals, args.chunks, args.chunk_steps,
+                                 args.warmup)))
+        return
+    # each cell in its own process, with OMP_NUM_THREADS set: two OpenMP teams of different sizes
+    # in one process disturb each other's timing
+    results = []
+    for n in args.sizes:
+        for t in args.threads:
+            env = dict(os.environ, OMP_NUM_THREADS=str(t))
+            cmd = [sys.executable, os.path.abspath(__file__), "--cell", "--sizes", str(n), "--threads", str(t),
+                   "--intervals", *map(str, args.intervals), "--chunks", str(args.chunks),
+                   "--chunk-steps", str(args.chunk_steps), "--warmup", str(args.warmup)]
+            out = subprocess.run(cmd, env=env, capture_output=True, text=True, check=True).stdout.strip().splitlines()
+            print("\n".join(out[:-1]), flush=True)
+            results.append(json.loads(out[-1]))
+    doc = {"benchmark": "creep_interval", "written": time.strftime("%Y-%m-%dT%H:%M:%S"),
+           "cpus": os.cpu_count(), "scene": "bonded peer scene (benchmarks/peers/README.md), Hertz contacts, -10 C, dt 4e-7 s",
+           "results": results}
+    with open(args.out, "w") as f:
+        json.dump(doc, f, indent=1)
+    print(f"wrote {os.path.relpath(args.out)}")
+
+
+if __name__ == "__main__":
+    main()
