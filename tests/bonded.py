@@ -25,3 +25,19 @@ def relax_to_rest(system, max_steps=400_000, chunk=2000, vtol=1e-9):
         if np.abs(system.velocities).max() < vtol and np.abs(system.angular_velocities).max() < vtol * 1e3:
             return True
     return False
+
+
+def cube_packing(n_side=6, seed=3):
+    """A jittered cubic lattice of n_side^3 ice grains (radii 2.356-2.604 mm), bonded where closer
+    than 1.05 x the sum of radii: positions, radii, bond pairs."""
+    rng = np.random.default_rng(seed)
+    r_min, r_max = 2.356e-3, 2.604e-3
+    pitch = 2 * r_max
+    idx = np.array([(i, j, k) for k in range(n_side) for j in range(n_side) for i in range(n_side)], float)
+    pos = idx * pitch + rng.uniform(-0.02, 0.02, idx.shape) * pitch
+    radii = r_min + rng.random(len(pos)) * (r_max - r_min)
+    i, j = np.triu_indices(len(pos), 1)
+    d = np.linalg.norm(pos[j] - pos[i], axis=1)
+    keep = d < 1.05 * (radii[i] + radii[j])
+    bonds = np.stack([i[keep], j[keep]], axis=1)
+    return pos, radii, bonds

@@ -12,21 +12,9 @@ import pytest
 
 import snowdem as sd
 
+from bonded import cube_packing as _packing
+
 KERNELS = ("sse2", "avx2", "avx512")
-
-
-def _packing(n_side=6, seed=3):
-    rng = np.random.default_rng(seed)
-    r_min, r_max = 2.356e-3, 2.604e-3
-    pitch = 2 * r_max
-    idx = np.array([(i, j, k) for k in range(n_side) for j in range(n_side) for i in range(n_side)], float)
-    pos = idx * pitch + rng.uniform(-0.02, 0.02, idx.shape) * pitch
-    radii = r_min + rng.random(len(pos)) * (r_max - r_min)
-    i, j = np.triu_indices(len(pos), 1)
-    d = np.linalg.norm(pos[j] - pos[i], axis=1)
-    keep = d < 1.05 * (radii[i] + radii[j])
-    bonds = np.stack([i[keep], j[keep]], axis=1)
-    return pos, radii, bonds
 
 
 def _run(monkeypatch, kernel, threads=1, steps=600, **options):

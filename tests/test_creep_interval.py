@@ -15,7 +15,7 @@ import pytest
 
 import snowdem as sd
 
-from bonded import bonded_chain
+from bonded import bonded_chain, cube_packing
 
 R = 2.5e-3
 RB = 0.5 * R
@@ -168,3 +168,34 @@ def test_interval_needs_the_exact_update(integrator):
     with pytest.raises(ValueError, match="creep_interval = 4 .*sinh"):
         bonded_chain(2, creep_interval=4, ice=p)
     bonded_chain(2, creep_interval=1, creep_integrator=integrator)  # every step: any integrator
+
+
+def _squeezed_cube_force(N, steps=3000):
+    """The plate force every 40 steps on a bonded cube of 125 grains squeezed at 0.5 m/s (-5 C,
+    fracture off, so that the stresses climb to where creep is strong: x up to 2.6e-3 per step),
+    and the largest x of the end state."""
+    pos, radii, bonds = cube_packing(n_side=5)
+    sample = sd.Sample(pos, radii, bonds=bonds, bond_radii=np.full(len(bonds), 0.5 * radii.min()))
+    s = sd.System(sample, temperature_c=-5, threads=1, dt=4e-7, creep_interval=N, physics={"fracture": False})
+    zlo, zhi = (pos[:, 2] - radii).min(), (pos[:, 2] + radii).max()
+    s.add_plate((0, 0, zlo), (0, 0, 1), friction=0.2)
+    top = s.add_plate((0, 0, zhi), (0, 0, -1), friction=0.2)
+    s.set_wall_velocity(top, (0, 0, -0.5))
+    force = []
+    for _ in range(steps // 40):
+        s.run(40)
+        force.append(s.wall_force(top)[2])
+    sig = np.abs(s.bond_arrays()["normal_stress"])
+    sig = sig[sig > 0]
+    x = 2 * sd.ice.youngs_modulus(-5) * s.dt * sd.ice.neck_creep_rate(sig, -5) / sig
+    return np.array(force), x.max()
+
+
+def test_plate_force_of_a_squeezed_bonded_cube_converges_at_first_order():
+    ref, x_max = _squeezed_cube_force(1)
+    assert x_max > 1e-3  # creep is strong in the most loaded bonds
+    errs = {N: np.max(np.abs(_squeezed_cube_force(N)[0] - ref)) / np.max(np.abs(ref)) for N in (2, 4, 8)}
+    for N, e in errs.items():
+        assert 0 < e < 0.2 * (N - 1) * x_max  # within the bound of docs/numerics.md (a single bond's)
+    per_step = [errs[N] / (N - 1) for N in (2, 4, 8)]
+    assert max(per_step) < 1.3 * min(per_step), errs  # proportional to N - 1
