@@ -145,14 +145,17 @@ inline void load_state(const double* base, const long long* kd, bool full, V* f)
     for (int c = 0; c < kFields; ++c) f[c] = gather(base + c, kd);
   }
 }
-inline void store_state(double* base, const long long* kd, bool full, const bool* live, V* f) {
-  if (full) {
-    for (int h = 0; h < kFields; h += W) {
+// Fields [first, first + count) of the block's states back: whole rows by W x W tiles (count a
+// multiple of W) or lane by lane (intact lanes only).
+inline void store_state(double* base, const long long* kd, bool full, const bool* live, V* f, int first = 0,
+                        int count = kFields) {
+  if (full && count % W == 0) {
+    for (int h = first; h < first + count; h += W) {
       transpose(f + h);
       for (int l = 0; l < W; ++l) __builtin_memcpy(base + kd[l] + h, &f[h + l], sizeof(V));
     }
   } else {
-    for (int c = 0; c < kFields; ++c) scatter(base + c, kd, f[c], live);
+    for (int c = first; c < first + count; ++c) scatter(base + c, kd, f[c], live);
   }
 }
 
@@ -359,7 +362,12 @@ double SNOWDEM_SIMD_NAME(const BondKernelArgs& a, std::size_t begin, std::size_t
     {
       V f1[kFields] = {rb, L0, cap, eps_n, gam_s.x, gam_s.y, gam_s.z, gam_t,
                        gam_b.x, gam_b.y, gam_b.z, vp_n, vp_s, vp_t, vp_b, inv_L0};
-      store_state(a.state, kd, full && all_live, live, f1);  // whole rows only if every lane is intact
+      // whole rows only if every lane is intact; between creep updates only the strains change
+      // (fields 3-10: eps_n, gam_s, gam_t, gam_b), the neck radius and viscoplastic strains not
+      if (a.creep_step)
+        store_state(a.state, kd, full && all_live, live, f1);
+      else
+        store_state(a.state, kd, full && all_live, live, f1, 3, 8);
     }
     if (whole) {  // whole rows; a lane broken before this step gets its rows from the caller's contact code
       store_rows3(a.F + 3 * b0, F);
