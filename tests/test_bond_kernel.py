@@ -34,7 +34,7 @@ def _run(monkeypatch, kernel, threads=1, steps=600, **options):
     state = {"positions": np.array(system.positions), "velocities": np.array(system.velocities),
              "angular_velocities": np.array(system.angular_velocities), "forces": np.array(system.forces),
              "torques": np.array(system.torques), "orientations": np.array(system.orientations),
-             "energy": np.array([e[k] for k in sorted(e)])}
+             "energy": np.array([e[k] for k in sorted(e)]), "max_creep_step": np.array([system.max_creep_step])}
     state.update({k: np.array(v) for k, v in b.items()})
     return system.bond_kernel, system.bond_counts(), state
 
@@ -90,6 +90,7 @@ def test_vector_kernels_are_bit_identical_to_the_scalar_one(monkeypatch, kernel,
     if case == "creep":  # both branches of the creep update, side by side
         x = _relax_x(ref, CASES[case])
         assert (x < 0.5e-4).any() and (x >= 1e-4).any(), (x.min(), x.max())
+        assert ref["max_creep_step"][0] >= x.max()  # the kernels' own largest x
     assert counts == ref_counts
     _assert_identical(state, ref)
 

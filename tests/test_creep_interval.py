@@ -57,6 +57,25 @@ def test_held_bond_follows_the_closed_form_at_every_creep_update():
     assert s.energy()["dissipated_creep"] == pytest.approx(released, rel=1e-6)
 
 
+def test_largest_creep_step_is_the_trial_stress_one():
+    # x = 2 E C dt_phys s_tr^2 of the first update, over the N steps it spans; later updates of a
+    # relaxing bond have smaller ones
+    E = sd.ice.youngs_modulus(T_C)
+    C = sd.ice.neck_creep_rate(1.0, T_C)
+    strain, N = 4e-4, 10
+    s = _held_pair(strain, N, time_scale=1e5)
+    assert s.max_creep_step == 0.0
+    s.run(N - 1)
+    assert s.max_creep_step == 0.0  # no creep update yet
+    s.run(1)
+    x = 2 * E * C * N * s.dt * s.time_scale * (E * strain) ** 2
+    assert s.max_creep_step == pytest.approx(x, rel=1e-9)
+    s.reset_max_creep_step()
+    s.run(N)
+    assert 0 < s.max_creep_step < x
+    assert np.isnan(_held_pair(strain, 1, creep_integrator="implicit").max_creep_step)
+
+
 def _pulled_pair_history(N, steps=4000, record=16):
     """A bond stretched at a constant rate to 4e-4 over the run, with creep strong enough that the
     run spans one relaxation time at the final stress (x = 2 E C dt_phys sigma^2 = 2.5e-4 per step
@@ -132,13 +151,14 @@ def _fnv1a(data):
 
 
 def test_checkpoint_of_the_previous_version_resumes_with_nothing_pending():
-    # version 4 ended before the pending creep time: the same bytes without it, re-summed
+    # version 4 ended before the pending creep time and the largest creep step: the same bytes
+    # without them, re-summed
     a = _held_pair(4e-4, 1, time_scale=1e4)
     a.run(7)
     v5 = bytes(a.save_state())
     magic, version = struct.unpack_from("<QI", v5)
     assert version == 5
-    body = bytearray(v5[:-16])  # without the pending time (a double) and the checksum
+    body = bytearray(v5[:-24])  # without the pending creep time, the largest creep step and the checksum
     struct.pack_into("<I", body, 8, 4)
     v4 = bytes(body) + struct.pack("<Q", _fnv1a(body))
     b = _held_pair(4e-4, 1, time_scale=1e4)

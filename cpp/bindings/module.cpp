@@ -420,6 +420,13 @@ PYBIND11_MODULE(_core, m) {
       .def_property_readonly("bond_kernel", &System::bond_kernel,
                              "Kernel of the intact bonds: avx512, avx2, sse2 (vectorised, bit-identical) or scalar")
       .def_property_readonly("threads", &System::threads, "OpenMP threads this System runs on")
+      .def_property_readonly("max_creep_step", &System::max_creep_step,
+                             "Largest creep step x = 2 M C t s^2 of any intact bond component in any creep update "
+                             "(t: the physical time the update spans, creep_interval steps) since construction or "
+                             "reset_max_creep_step() (NaN unless the creep law is the exact n = 3 power law); "
+                             "multi-rate creep is accurate while (creep_interval - 1) x / creep_interval stays below "
+                             "1e-4 (docs/numerics.md)")
+      .def("reset_max_creep_step", &System::reset_max_creep_step)
       .def("memory_bytes", &System::memory_bytes, "Bytes held by the state and interaction lists")
       .def_property_readonly("time", &System::time)
       .def_property_readonly("physical_time", &System::physical_time)

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -19,6 +20,7 @@ namespace {
 
 struct BondAcc {
   double creep = 0.0, fracture = 0.0, damping = 0.0;
+  double x_max = 0.0;  // largest creep step (bond_simd.hpp, BondKernelSums)
   long healed = 0;
   Dissipation contact;
 };
@@ -36,13 +38,21 @@ inline double pressure_melting_factor(const BondLawParams& p, double sigma_n) {
   return x < 0.02 ? 1.0 + x * (1.0 + x * (0.5 + x * (1.0 / 6.0 + x * (1.0 / 24.0)))) : std::exp(x);
 }
 
+// The creep step x = 2 M coef dt s_tr^2 of the exact cubic update (relax_ratio_cubic's argument,
+// the same operations in the same order), gathered into x_max.
+inline void track_creep_step(double M, double coef, double dtp, double s_tr, double& x_max) {
+  const double x = 2.0 * M * coef * dtp * s_tr * s_tr;
+  if (x > x_max) x_max = x;
+}
+
 // Relax the magnitude of a vector strain component (shear, bending), keeping its direction.
 // Returns the elastic energy density released (J/m^3): 0.5 (s_tr^2 - s^2) / M.
 inline double relax_vector(const BondLawParams& p, double M, double coef, double dtp, Vec3& strain,
-                           const Vec3& strain_old, double& vp) {
+                           const Vec3& strain_old, double& vp, double& x_max) {
   const double g2 = strain.squaredNorm();
   if (g2 == 0.0) return 0.0;
   const double g_tr = std::sqrt(g2);
+  track_creep_step(M, coef, dtp, M * g_tr, x_max);
   // the previous stress only matters to the explicit rule: no extra root on the hot path
   const double s_old = exact_cubic_creep(p.ice, p.integrator) ? 0.0 : M * strain_old.norm();
   const double r = relax_ratio(p.ice, p.integrator, M, coef, dtp, M * g_tr, s_old);
@@ -135,6 +145,10 @@ System::BondKernelFn System::active_bond_kernel_() const {
   return covered ? bond_kernel_fn_ : nullptr;
 }
 
+double System::max_creep_step() const {
+  return exact_cubic_creep(bond_law_.ice, bond_law_.integrator) ? creep_x_max_ : std::numeric_limits<double>::quiet_NaN();
+}
+
 const char* System::bond_kernel() const { return active_bond_kernel_() ? bond_kernel_name_ : "scalar"; }
 
 template <ContactLawKind L>
@@ -206,7 +220,11 @@ void System::bond_forces_() {
     const std::size_t k_begin = t * q + std::min(t, r), k_end = k_begin + q + (t < r ? 1 : 0);
     BondAcc acc;
     double creep_sums[simd::kCreepLanes] = {};  // the scalar loop's partial sums, as the kernels' ones
-    if (vec) acc.creep = kernel(a, k_begin, k_end);
+    if (vec) {
+      const simd::BondKernelSums sums = kernel(a, k_begin, k_end);
+      acc.creep = sums.creep;
+      acc.x_max = sums.x_max;
+    }
     for (std::size_t k = k_begin; k < k_end; ++k) {
       if (vec) {
         // bonds the kernel updated that did not break need nothing more: skip 8 at a time
@@ -311,17 +329,19 @@ void System::bond_forces_() {
         const double fpm = pressure_melting_factor(p, E * b.eps_n);
         const double Cu = p.creep_uniaxial * fpm, Cs = p.creep_shear * fpm;
         const double e_tr = b.eps_n;
+        track_creep_step(E, Cu, dtp_creep, E * e_tr, acc.x_max);
         b.eps_n = e_tr * relax_ratio(p.ice, p.integrator, E, Cu, dtp_creep, E * e_tr, E * eps_old);
         const double dvp = e_tr - b.eps_n;
         b.vp_n += dvp;
         double w = 0.5 * E * (e_tr * e_tr - b.eps_n * b.eps_n) * A * L0;
-        w += relax_vector(p, G, Cs, dtp_creep, b.gam_s, gs_old, b.vp_s) * A * L0;
+        w += relax_vector(p, G, Cs, dtp_creep, b.gam_s, gs_old, b.vp_s, acc.x_max) * A * L0;
         if (p.rotation) {
           const double t_tr = b.gam_t;
+          track_creep_step(G, Cs, dtp_creep, G * t_tr, acc.x_max);
           b.gam_t = t_tr * relax_ratio(p.ice, p.integrator, G, Cs, dtp_creep, G * t_tr, G * gt_old);
           b.vp_t += t_tr - b.gam_t;
           w += 0.5 * G * (t_tr * t_tr - b.gam_t * b.gam_t) * bond_polar_over_r2(rb) * L0;
-          w += relax_vector(p, E, Cu, dtp_creep, b.gam_b, gb_old, b.vp_b) * bond_inertia_over_r2(rb) * L0;
+          w += relax_vector(p, E, Cu, dtp_creep, b.gam_b, gb_old, b.vp_b, acc.x_max) * bond_inertia_over_r2(rb) * L0;
         }
         creep_sums[(k - k_begin) % simd::kCreepLanes] += w;
         if (p.growth && dvp < 0.0) {
@@ -418,6 +438,7 @@ void System::bond_forces_() {
     ledger_.friction += a.contact.friction;
     ledger_.plastic += a.contact.plastic;
     ledger_.contact_damping += a.contact.damping;
+    if (a.x_max > creep_x_max_) creep_x_max_ = a.x_max;
   }
   if (healed > 0) {
     bonds_healed_ += healed;

@@ -168,9 +168,10 @@ inline bool any(Mask m) { return SNOWDEM_SIMD_ANY(m) != 0; }
 inline V area(V r) { return kPi * r * r; }
 
 // relax_ratio_cubic of bond.hpp, x = 2 M coef dt |s_tr|^2: the series where it is exact, the
-// division and square root only when a lane needs them
-inline V relax_ratio(double M2, V coef, double dtp, V s_tr) {
+// division and square root only when a lane needs them; x_max gathers the largest x lane by lane
+inline V relax_ratio(double M2, V coef, double dtp, V s_tr, V& x_max) {
   const V x = M2 * coef * dtp * s_tr * s_tr;  // M2 = 2 M, the scalar code's 2.0 * M
+  x_max = sel(x > x_max, x, x_max);
   const Mask series = x < kRelaxSeriesLimit;
   const V r = 1.0 - x * (0.5 - x * (0.375 - x * 0.3125));
   if (!any(~series)) return r;
@@ -180,10 +181,10 @@ inline V relax_ratio(double M2, V coef, double dtp, V s_tr) {
 // relax_vector of bond_forces.cpp. Its early return for a zero strain needs no select here: at
 // g2 = 0 the ratio is exactly 1, so vp gains +0.0 (vp >= +0), the strain is multiplied by 1 and
 // the work is +0.0, the scalar code's values bit for bit.
-inline V relax_vec(double M, V coef, double dtp, V3& strain, V& vp) {
+inline V relax_vec(double M, V coef, double dtp, V3& strain, V& vp, V& x_max) {
   const V g2 = sqnorm(strain);
   const V g_tr = vsqrt(g2);
-  const V r = relax_ratio(2.0 * M, coef, dtp, M * g_tr);
+  const V r = relax_ratio(2.0 * M, coef, dtp, M * g_tr, x_max);
   const V g = g_tr * r;
   vp = vp + (g_tr - g);
   strain = mul(strain, r);
@@ -205,8 +206,9 @@ inline void rotate_into_plane(V3& v, const V3& n) {
 static_assert(kCreepLanes % W == 0, "the creep partial sums split into whole vectors");
 constexpr int kCreepVectors = kCreepLanes / W;
 
-double SNOWDEM_SIMD_NAME(const BondKernelArgs& a, std::size_t begin, std::size_t end) {
+BondKernelSums SNOWDEM_SIMD_NAME(const BondKernelArgs& a, std::size_t begin, std::size_t end) {
   V creep_sums[kCreepVectors] = {};  // partial sum L of bond_simd.hpp is lane L % W of vector L / W
+  V x_max = {};                      // largest creep step of the intact lanes so far
   const double dt = a.dt, dtp = a.dtp, E = a.E, G = a.G;
   const double inv_T = 1.0 / a.temperature;
   const double T_max = kIcePointK - 1e-3;
@@ -275,6 +277,7 @@ double SNOWDEM_SIMD_NAME(const BondKernelArgs& a, std::size_t begin, std::size_t
     // ---- creep (eq. 12), with the pressure-melting factor of a compressed neck; with multi-rate
     // creep not in the steps between creep updates
     V w = splat(0.0);  // creep work
+    V x_block = {};    // largest creep step of the block's lanes (broken lanes' are dropped below)
     if (a.creep_step) {
       const V A = area(rb);
       V fpm = splat(1.0);
@@ -294,17 +297,17 @@ double SNOWDEM_SIMD_NAME(const BondKernelArgs& a, std::size_t begin, std::size_t
       }
       const V Cu = a.creep_uniaxial * fpm, Cs = a.creep_shear * fpm;
       const V e_tr = eps_n;
-      eps_n = e_tr * relax_ratio(2.0 * E, Cu, dtp, E * e_tr);
+      eps_n = e_tr * relax_ratio(2.0 * E, Cu, dtp, E * e_tr, x_block);
       const V dvp = e_tr - eps_n;
       vp_n = vp_n + dvp;
       w = 0.5 * E * (e_tr * e_tr - eps_n * eps_n) * A * L0;
-      w = w + relax_vec(G, Cs, dtp, gam_s, vp_s) * A * L0;
+      w = w + relax_vec(G, Cs, dtp, gam_s, vp_s, x_block) * A * L0;
       {
         const V t_tr = gam_t;
-        gam_t = t_tr * relax_ratio(2.0 * G, Cs, dtp, G * t_tr);
+        gam_t = t_tr * relax_ratio(2.0 * G, Cs, dtp, G * t_tr, x_block);
         vp_t = vp_t + (t_tr - gam_t);
         w = w + 0.5 * G * (t_tr * t_tr - gam_t * gam_t) * (0.5 * A) * L0;
-        w = w + relax_vec(E, Cu, dtp, gam_b, vp_b) * (0.25 * A) * L0;
+        w = w + relax_vec(E, Cu, dtp, gam_b, vp_b, x_block) * (0.25 * A) * L0;
       }
       if (a.growth) {  // neck growth by pressure sintering (eq. 16)
         const V R = cap;
@@ -384,10 +387,12 @@ double SNOWDEM_SIMD_NAME(const BondKernelArgs& a, std::size_t begin, std::size_t
       V& sums = creep_sums[((b0 - begin) / W) % kCreepVectors];
       if (whole && all_live) {
         sums = sums + w;
+        x_max = sel(x_block > x_max, x_block, x_max);
       } else {
         Mask counted;
         for (int l = 0; l < W; ++l) counted[l] = live[l] && b0 + l < end ? -1 : 0;
         sums = sums + sel(counted, w, splat(0.0));
+        x_max = sel(counted & (x_block > x_max), x_block, x_max);
       }
     }
     if (whole && all_live) {  // one narrowing store of the W failure modes
@@ -398,9 +403,10 @@ double SNOWDEM_SIMD_NAME(const BondKernelArgs& a, std::size_t begin, std::size_t
       for (int l = 0; l < W; ++l) a.mode[kk[l]] = live[l] ? static_cast<std::uint8_t>(mode[l]) : kBrokenBond;
     }
   }
-  double creep = 0.0;
-  for (int L = 0; L < kCreepLanes; ++L) creep += creep_sums[L / W][L % W];
-  return creep;
+  BondKernelSums out;
+  for (int L = 0; L < kCreepLanes; ++L) out.creep += creep_sums[L / W][L % W];
+  for (int l = 0; l < W; ++l) out.x_max = x_max[l] > out.x_max ? x_max[l] : out.x_max;
+  return out;
 }
 
 }  // namespace simd

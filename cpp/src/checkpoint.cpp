@@ -104,7 +104,7 @@ std::string System::save_state() const {
   w.pod(pair_law_); w.pod(bond_law_.creep); w.pod(bond_law_.growth); w.pod(bond_law_.fracture);
   w.pod(bond_law_.pressure_melting); w.pod(bond_law_.rotation); w.pod(bond_law_.aging);
   w.pod(bond_law_.heal); w.pod(bond_law_.inv_time_scale); w.pod(bonds_healed_);
-  w.pod(creep_pending_);
+  w.pod(creep_pending_); w.pod(creep_x_max_);
   w.pod(fnv1a(w.out.data(), w.out.size()));
   return w.out;
 }
@@ -183,7 +183,11 @@ void System::load_state_(const std::string& full) {
   r.pod(bond_law_.pressure_melting); r.pod(bond_law_.rotation); r.pod(bond_law_.aging);
   r.pod(bond_law_.heal); r.pod(bond_law_.inv_time_scale); r.pod(bonds_healed_);
   creep_pending_ = 0.0;
-  if (version >= 5) r.pod(creep_pending_);
+  creep_x_max_ = 0.0;
+  if (version >= 5) {
+    r.pod(creep_pending_);
+    r.pod(creep_x_max_);
+  }
   if (r.at != data.size()) throw std::invalid_argument("checkpoint data has trailing bytes: damaged");
   // structure: every array the size of the grains, every index in range (a damaged state must
   // not send the force loops out of bounds)

@@ -23,7 +23,7 @@ from .density import density_field, local_solid_fraction, plot_density_slice  # 
 from .store import StoreError, load_sample, save_sample  # noqa: F401,E402
 from .experiment import compression_test  # noqa: F401,E402
 from .result import CompressionResult  # noqa: F401,E402
-from .timescale import TimeScalingWarning, choose_time_scaling, physics_rules  # noqa: F401,E402
+from .timescale import CreepIntervalWarning, TimeScalingWarning, choose_time_scaling, physics_rules  # noqa: F401,E402
 from .plot import (plot_bond_network, plot_confined_stress_density, plot_strength_vs_bonding,  # noqa: F401,E402
                    plot_stress_strain, plot_yield_vs_rate)
 from . import literature  # noqa: F401,E402

@@ -169,7 +169,8 @@ def compression_test(sample, mode="unconfined", strain_rate=4e-3, temperature_c=
       physics           "auto" (rules of timescale.physics_rules) or a dict of switches
       ramp_strain       the plate accelerates from rest over this strain (no start-up shock)
       local_damping     None: 0 in real time, SCALED_RUN_DAMPING when time-scaled
-      strict            raise instead of warn when the scaling leaves its valid regime
+      strict            raise instead of warn when the time scaling or multi-rate creep (creep_interval)
+                        leaves its valid regime
       progress          True / False: a progress bar (default: when stderr is a terminal); or a
                         callable progress(strain, final_strain), called after every record
       checkpoint        path of a checkpoint file: written every `checkpoint_every` strain and
@@ -355,11 +356,32 @@ def compression_test(sample, mode="unconfined", strain_rate=4e-3, temperature_c=
     settings["timestep_reductions"] = system.timestep_reductions
     settings["steps"] = int(system.step_count)
     settings["final_dt"] = system.dt
+    settings["max_creep_step"] = float(system.max_creep_step)  # of the creep updates; NaN unless exact n = 3 creep
     result = CompressionResult(series={k: np.asarray(v) for k, v in series.items()}, settings=settings,
                                peak_stress=float(peak[0]), peak_strain=float(peak[1]), snapshots=snapshots,
                                wall_time=wall)
     _check_validity(result, scaling, strict)
+    _check_creep_interval(result, int(options.get("creep_interval", 1)), strict)
     return result
+
+
+def _check_creep_interval(result, interval, strict):
+    """Warn (or raise, if strict) when multi-rate creep ran with creep steps beyond its accuracy."""
+    import warnings
+
+    from .timescale import CREEP_INTERVAL_LIMIT, CreepIntervalWarning
+
+    # the updates span creep_interval steps: x per step is the update's over the interval
+    x = result.settings["max_creep_step"] / max(interval, 1)
+    if interval <= 1 or not (x * (interval - 1) > CREEP_INTERVAL_LIMIT):
+        return
+    msg = (f"creep_interval = {interval} ran with creep steps up to x = {x:.3g} per step (x = 2 M C dt s^2 of a "
+           f"bond component): (creep_interval - 1) x = {(interval - 1) * x:.3g} is above {CREEP_INTERVAL_LIMIT:g}, so "
+           f"stresses may be off by up to 0.2 (creep_interval - 1) x = {0.2 * (interval - 1) * x:.2g} of the largest; "
+           f"use creep_interval <= {max(1, int(1 + CREEP_INTERVAL_LIMIT / x))} (docs/numerics.md, 'Multi-rate creep')")
+    if strict:
+        raise ValueError(msg)
+    warnings.warn(msg, CreepIntervalWarning, stacklevel=3)
 
 
 def _check_validity(result, scaling, strict):

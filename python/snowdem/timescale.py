@@ -34,10 +34,18 @@ DEFAULT_BUDGET = 2.0e9
 #: creep is switched off when the creep strain it could add at the tensile strength over the
 #: whole test stays below this fraction of the elastic strain
 CREEP_NEGLIGIBLE = 1e-3
+#: multi-rate creep (creep_interval N) is judged accurate while (N - 1) x_max stays below this, x the
+#: largest creep step of the run: the stresses then lie within 0.2 (N - 1) x_max = 2e-5 of the
+#: per-step ones (measured splitting error, tests/test_creep_interval.py, docs/numerics.md)
+CREEP_INTERVAL_LIMIT = 1e-4
 
 
 class TimeScalingWarning(UserWarning):
     """The chosen time scaling leaves the regime where it is valid."""
+
+
+class CreepIntervalWarning(UserWarning):
+    """Multi-rate creep (creep_interval > 1) ran with creep steps too large for its accuracy."""
 
 
 @dataclass

@@ -57,12 +57,17 @@ struct BondKernelArgs {
 
 constexpr std::uint8_t kBrokenBond = 255;
 
-// Update the intact bonds among [begin, end); returns their creep work (J), summed as kCreepLanes
-// says.
-// W lanes per instruction: 2 (SSE2), 4 (AVX2), 8 (AVX-512).
-double bond_kernel_sse2(const BondKernelArgs& a, std::size_t begin, std::size_t end);
-double bond_kernel_avx2(const BondKernelArgs& a, std::size_t begin, std::size_t end);
-double bond_kernel_avx512(const BondKernelArgs& a, std::size_t begin, std::size_t end);
+// What a kernel call returns besides the bonds: the creep work (J) of its intact bonds, summed as
+// kCreepLanes says, and the largest creep step x = 2 M C dt s_tr^2 of their four components in a
+// creep update (0 in a step without one; a max, so the order does not matter).
+struct BondKernelSums {
+  double creep = 0.0, x_max = 0.0;
+};
+
+// Update the intact bonds among [begin, end). W lanes per instruction: 2 (SSE2), 4 (AVX2), 8 (AVX-512).
+BondKernelSums bond_kernel_sse2(const BondKernelArgs& a, std::size_t begin, std::size_t end);
+BondKernelSums bond_kernel_avx2(const BondKernelArgs& a, std::size_t begin, std::size_t end);
+BondKernelSums bond_kernel_avx512(const BondKernelArgs& a, std::size_t begin, std::size_t end);
 
 }  // namespace simd
 }  // namespace snowdem

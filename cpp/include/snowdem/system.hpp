@@ -186,7 +186,13 @@ class System {
   // Which kernel updates the intact bonds: "avx512", "avx2", "sse2" (vectorised, bit-identical
   // to the scalar one) or "scalar" (laws the vectorised kernel does not cover, other CPUs).
   const char* bond_kernel() const;
-  using BondKernelFn = double (*)(const simd::BondKernelArgs&, std::size_t, std::size_t);
+  using BondKernelFn = simd::BondKernelSums (*)(const simd::BondKernelArgs&, std::size_t, std::size_t);
+  // The largest creep step x = 2 M C t s_tr^2 (exact power law, n = 3; t the physical time a creep
+  // update spans: creep_interval steps) of any intact bond's component in any creep update since
+  // construction or reset_max_creep_step() (NaN for other creep laws): what the accuracy of
+  // multi-rate creep depends on (docs/numerics.md).
+  double max_creep_step() const;
+  void reset_max_creep_step() { creep_x_max_ = 0.0; }
   int threads() const { return nthreads_; }
   // Bytes held by the state and the interaction lists (capacities of the arrays).
   std::size_t memory_bytes() const;
@@ -265,6 +271,7 @@ class System {
   double time_ = 0.0, physical_time_ = 0.0, time_scale_ = 1.0;
   long step_ = 0;
   double creep_pending_ = 0.0;  // physical time the bonds' creep has not been updated for (creep_interval > 1)
+  double creep_x_max_ = 0.0;    // see max_creep_step()
   double skin_ = 0.0;
   int nthreads_ = 1;
   double mean_radius_ = 0.0;
