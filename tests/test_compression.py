@@ -217,8 +217,9 @@ def test_ctrl_c_writes_a_checkpoint_and_resume_matches(sample, tmp_path, monkeyp
 
 
 def test_creep_interval_beyond_its_accuracy_warns(sample):
-    # time-scaled 50 times, the most loaded bonds of this sample creep by x ~ 1.6e-3 per step:
-    # far above the (N - 1) x <= 1e-4 of multi-rate creep (docs/numerics.md)
+    # time-scaled 50 times, the most loaded bonds of this sample creep by x ~ 7e-4 per step by
+    # 0.1 % strain: with N = 8, (N - 1) x is several times the 1e-3 that multi-rate creep allows
+    # (docs/numerics.md)
     import warnings
 
     kw = dict(strain_rate=4e-3, final_strain=0.001, record_every=0.0005, time_scaling=50, progress=False)
@@ -226,8 +227,8 @@ def test_creep_interval_beyond_its_accuracy_warns(sample):
         warnings.simplefilter("error", sd.CreepIntervalWarning)
         one = sd.compression_test(sample, **kw)  # every step: nothing to warn about
     x = one.settings["max_creep_step"]
-    assert x > 1e-4
-    with pytest.warns(sd.CreepIntervalWarning, match=r"creep_interval = 8 .* use creep_interval <= 1 "):
+    assert 7 * x > 2e-3
+    with pytest.warns(sd.CreepIntervalWarning, match=r"creep_interval = 8 .* use creep_interval <= [12] "):
         eight = sd.compression_test(sample, creep_interval=8, **kw)
     # an update spans 8 steps: its x is about 8 times a step's
     assert eight.settings["max_creep_step"] == pytest.approx(8 * x, rel=0.2)

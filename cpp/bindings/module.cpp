@@ -425,7 +425,7 @@ PYBIND11_MODULE(_core, m) {
                              "(t: the physical time the update spans, creep_interval steps) since construction or "
                              "reset_max_creep_step() (NaN unless the creep law is the exact n = 3 power law); "
                              "multi-rate creep is accurate while (creep_interval - 1) x / creep_interval stays below "
-                             "1e-4 (docs/numerics.md)")
+                             "1e-3 (docs/numerics.md)")
       .def("reset_max_creep_step", &System::reset_max_creep_step)
       .def("memory_bytes", &System::memory_bytes, "Bytes held by the state and interaction lists")
       .def_property_readonly("time", &System::time)

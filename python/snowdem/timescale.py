@@ -35,9 +35,10 @@ DEFAULT_BUDGET = 2.0e9
 #: whole test stays below this fraction of the elastic strain
 CREEP_NEGLIGIBLE = 1e-3
 #: multi-rate creep (creep_interval N) is judged accurate while (N - 1) x_max stays below this, x the
-#: largest creep step of the run: the stresses then lie within 0.2 (N - 1) x_max = 2e-5 of the
-#: per-step ones (measured splitting error, tests/test_creep_interval.py, docs/numerics.md)
-CREEP_INTERVAL_LIMIT = 1e-4
+#: largest creep step per step of the run: the stresses then lie within 0.2 (N - 1) x_max = 2e-4 of
+#: the largest per-step one (measured splitting error, tests/test_creep_interval.py), 15-30 times
+#: below the yield bias the automatic time scaling accepts (AUTO_INERTIAL_NUMBER above; docs/numerics.md)
+CREEP_INTERVAL_LIMIT = 1e-3
 
 
 class TimeScalingWarning(UserWarning):
