@@ -121,14 +121,15 @@ def test_constant_load_creeps_at_the_law_rate():
     assert rate == pytest.approx(sd.ice.neck_creep_rate(sigma, temperature_c), rel=0.02)
 
 
-@pytest.mark.parametrize("factor", [1.0, 0.25])
-def test_neck_growth_under_compression_follows_eq16(factor):
+@pytest.mark.parametrize("factor,interval", [(1.0, 1), (0.25, 1), (1.0, 8)])
+def test_neck_growth_under_compression_follows_eq16(factor, interval):
     # held grains pushed together: the compressive stress relaxes by creep, and the creep
     # shortening L * d(eps_vp) flattens the neck: r_b^2 = R^2 - (sqrt(R^2 - r_b0^2) - f L dvp)^2,
-    # f = sintering_growth_factor (1: all of the shortening)
+    # f = sintering_growth_factor (1: all of the shortening); with multi-rate creep (interval 8)
+    # the same in terms of the shortening gathered at each creep update
     temperature_c, strain = -4.0, -6e-4
     phys = dict(NO_GROWTH, sintering_growth=True)
-    s = _held_pair(strain, temperature_c, physics=phys, sintering_growth_factor=factor)
+    s = _held_pair(strain, temperature_c, physics=phys, sintering_growth_factor=factor, creep_interval=interval)
     E = sd.ice.youngs_modulus(temperature_c)
     s.time_scale = 2e4
     r0 = s.bond_arrays()["radius"][0]

@@ -6,7 +6,7 @@ Verified here: at a fixed strain the update over N steps is the closed-form Maxw
 (the exact update composes), under loading the scheme converges at first order in (N - 1) with
 the error constant the docs state, a checkpoint taken between two creep updates resumes bit for
 bit, and bad values are refused. The vectorised kernels' bit-identity to the scalar one with
-N > 1 is in test_bond_kernel.py.
+N > 1 is in test_bond_kernel.py, neck growth (eq. 16) with N > 1 in test_bond_creep.py.
 """
 import struct
 
@@ -110,21 +110,6 @@ def test_loaded_bond_converges_at_first_order_in_the_interval():
     # first order: proportional to N - 1 (1, 3, 7, 15)
     for a, b in ((2, 4), (4, 8), (8, 16)):
         assert errs[b] / errs[a] == pytest.approx((b - 1) / (a - 1), rel=0.05)
-
-
-def test_growth_under_compression_gathers_the_interval():
-    # eq. 16 in terms of the accumulated creep shortening holds at every creep update, whatever N
-    phys = dict(NO_GROWTH, sintering_growth=True)
-    s = _held_pair(-6e-4, 8, physics=phys)
-    s.time_scale = 2e4
-    r0 = s.bond_arrays()["radius"][0]
-    for _ in range(5):
-        s.run(200)
-        b = s.bond_arrays()
-        dvp = b["viscoplastic_normal_strain"][0]
-        expected = np.sqrt(R ** 2 - (np.sqrt(R ** 2 - r0 ** 2) + L * dvp) ** 2)
-        assert b["radius"][0] == pytest.approx(expected, rel=1e-9)
-    assert b["radius"][0] > 1.002 * r0
 
 
 def test_checkpoint_between_two_creep_updates_resumes_bit_for_bit():
