@@ -4,8 +4,9 @@ since the last update; elasticity, forces and fracture every step (docs/numerics
 
 Verified here: at a fixed strain the update over N steps is the closed-form Maxwell relaxation
 (the exact update composes), under loading the scheme converges at first order in (N - 1) with
-the error constant the docs state, a checkpoint taken between two creep updates resumes bit for
-bit, and bad values are refused. The vectorised kernels' bit-identity to the scalar one with
+the error constant the docs state (a single bond, and the plate force of a squeezed bonded cube),
+System.max_creep_step is the x of the first update, a checkpoint taken between two creep updates
+resumes bit for bit (and one of the previous version loads), and bad values are refused. The vectorised kernels' bit-identity to the scalar one with
 N > 1 is in test_bond_kernel.py, neck growth (eq. 16) with N > 1 in test_bond_creep.py.
 """
 import struct
