@@ -58,6 +58,26 @@ def test_held_bond_follows_the_closed_form_at_every_creep_update():
     assert s.energy()["dissipated_creep"] == pytest.approx(released, rel=1e-6)
 
 
+def test_time_with_creep_switched_off_is_not_relaxed():
+    # N = 4: updates in steps 4, 8, 12, 16 (counting from 1). Creep on for steps 1-2, off for
+    # 3-12 (set_physics), on again from 13: the update of step 16 relaxes the 6 steps with creep
+    # on (2 gathered before the switch, 4 after), none of the 10 without
+    E = sd.ice.youngs_modulus(T_C)
+    C = sd.ice.neck_creep_rate(1.0, T_C)
+    strain = 4e-4
+    sigma0 = E * strain
+    s = _held_pair(strain, 4, time_scale=1e5)
+    dt_phys = s.dt * s.time_scale
+    s.run(2)
+    s.physics = {"creep": False}
+    s.run(10)
+    assert s.bond_arrays()["normal_stress"][0] == pytest.approx(sigma0, rel=1e-12)  # nothing relaxed yet
+    s.physics = {"creep": True}
+    s.run(4)
+    assert s.bond_arrays()["normal_stress"][0] == pytest.approx(_maxwell(sigma0, E, C, 6 * dt_phys), rel=1e-9)
+    assert s.bond_arrays()["normal_stress"][0] != pytest.approx(_maxwell(sigma0, E, C, 16 * dt_phys), rel=1e-6)
+
+
 def test_largest_creep_step_is_the_trial_stress_one():
     # x = 2 E C dt_phys s_tr^2 of the first update, over the N steps it spans; later updates of a
     # relaxing bond have smaller ones

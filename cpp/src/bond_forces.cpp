@@ -160,13 +160,14 @@ void System::bond_forces_() {
   const double dtp = dt * time_scale_;  // physical time of this step
   // Multi-rate creep (SystemConfig::creep_interval): the creep update runs in every N-th step,
   // over the physical time gathered since the last one. A force evaluation without a step
-  // (dt = 0) gathers nothing and leaves the creep alone.
+  // (dt = 0) gathers nothing and leaves the creep alone, and so does a step with creep switched
+  // off (set_physics): only time with creep on is relaxed.
   const long N = cfg_.creep_interval;
   bool creep_now = true;
   double dtp_creep = dtp;
   if (N > 1) {
     creep_now = false;
-    if (dt > 0.0) {
+    if (dt > 0.0 && p.creep) {
       creep_pending_ += dtp;
       if ((step_ + 1) % N == 0) {
         creep_now = true;
