@@ -14,6 +14,24 @@ def bonded_chain(n_grains, r=2.5e-3, rb_ratio=0.5, axis=0, temperature_c=-10.0, 
     return sd.System(s, temperature_c=temperature_c, **kw)
 
 
+# switches for a bond that only creeps (no fracture, growth or pressure melting)
+CREEP_ONLY = {"creep": True, "fracture": False, "sintering_growth": False, "pressure_melting": False}
+
+
+def held_pair(strain, temperature_c=-10.0, r=2.5e-3, physics=CREEP_ONLY, **kw):
+    """Two bonded grains of radius r held (fixed) at a normal strain of the bond."""
+    s = bonded_chain(2, r=r, temperature_c=temperature_c, physics=physics, **kw)
+    s.fix([0, 1])
+    s.positions[1, 0] = 2 * r * (1 + strain)
+    s.invalidate_forces()
+    return s
+
+
+def maxwell_stress(sigma0, E, C, t, n=3.0):
+    """The power-law Maxwell element at a fixed strain: sigma0 [1 + (n-1) E C sigma0^(n-1) t]^(-1/(n-1))."""
+    return sigma0 * (1 + (n - 1) * E * C * abs(sigma0) ** (n - 1) * t) ** (-1 / (n - 1))
+
+
 def section(rb):
     return np.pi * rb ** 2, np.pi * rb ** 4 / 4, np.pi * rb ** 4 / 2  # A, I, J
 

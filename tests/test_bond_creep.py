@@ -12,24 +12,16 @@ import pytest
 
 import snowdem as sd
 
-from bonded import bonded_chain, relax_to_rest, section
+from bonded import CREEP_ONLY, bonded_chain, held_pair, maxwell_stress as _maxwell, relax_to_rest, section
 
 R = 2.5e-3
 RB = 0.5 * R
 L = 2 * R
-NO_GROWTH = {"creep": True, "fracture": False, "sintering_growth": False, "pressure_melting": False}
+NO_GROWTH = CREEP_ONLY
 
 
 def _held_pair(strain, temperature_c, physics=NO_GROWTH, **kw):
-    s = bonded_chain(2, temperature_c=temperature_c, physics=physics, **kw)
-    s.fix([0, 1])
-    s.positions[1, 0] = L * (1 + strain)
-    s.invalidate_forces()
-    return s
-
-
-def _maxwell(sigma0, E, C, t, n=3.0):
-    return sigma0 * (1 + (n - 1) * E * C * abs(sigma0) ** (n - 1) * t) ** (-1 / (n - 1))
+    return held_pair(strain, temperature_c, r=R, physics=physics, **kw)
 
 
 @pytest.mark.parametrize("temperature_c", [-4.0, -10.0, -16.0])

@@ -16,25 +16,17 @@ import pytest
 
 import snowdem as sd
 
-from bonded import bonded_chain, cube_packing
+from bonded import CREEP_ONLY, bonded_chain, cube_packing, held_pair, maxwell_stress as _maxwell
 
 R = 2.5e-3
 RB = 0.5 * R
 L = 2 * R
-NO_GROWTH = {"creep": True, "fracture": False, "sintering_growth": False, "pressure_melting": False}
+NO_GROWTH = CREEP_ONLY
 T_C = -4.0
 
 
-def _maxwell(sigma0, E, C, t):
-    return sigma0 / np.sqrt(1 + 2 * E * C * sigma0 ** 2 * t)
-
-
 def _held_pair(strain, N, physics=NO_GROWTH, **kw):
-    s = bonded_chain(2, temperature_c=T_C, physics=physics, creep_interval=N, **kw)
-    s.fix([0, 1])
-    s.positions[1, 0] = L * (1 + strain)
-    s.invalidate_forces()
-    return s
+    return held_pair(strain, T_C, r=R, physics=physics, creep_interval=N, **kw)
 
 
 def test_held_bond_follows_the_closed_form_at_every_creep_update():

@@ -248,6 +248,13 @@ def measure(code, sc, bonded, threads, rep, args, workdir):
 
 
 # ---- summary --------------------------------------------------------------------------------
+def _per_repeat_ratios(rows, runs, cell, reference):
+    """reference's rate / each run's rate, repeat by repeat, in one (bonded, grains, threads) cell."""
+    ref = {r["repeat"]: r["particle_steps_per_s"] for r in rows
+           if (r["bonded"], r["grains"], r["threads"], r["code"]) == (*cell, reference) and "particle_steps_per_s" in r}
+    return [ref[r["repeat"]] / r["particle_steps_per_s"] for r in runs if r["repeat"] in ref]
+
+
 def summarize(rows, reference="snowdem"):
     cells = {}
     for r in rows:
@@ -273,19 +280,12 @@ def summarize(rows, reference="snowdem"):
             vals = [r[k] for r in ok if r.get(k) is not None]
             if vals:
                 s[k] = float(np.median(vals))
-        # ratios snowdem / this code, repeat by repeat
-        ref = {r["repeat"]: r["particle_steps_per_s"] for r in rows
-               if (r["bonded"], r["grains"], r["threads"], r["code"]) == (bonded, n, th, reference)
-               and "particle_steps_per_s" in r}
-        ratios = [ref[r["repeat"]] / r["particle_steps_per_s"] for r in ok if r["repeat"] in ref]
+        # ratios snowdem / this code, repeat by repeat; the same with multi-rate creep, where it ran
+        ratios = _per_repeat_ratios(rows, ok, (bonded, n, th), reference)
         if ratios and code != reference:
             s["ratio_snowdem_over_code_median"] = float(np.median(ratios))
             s["ratio_min"], s["ratio_max"] = float(min(ratios)), float(max(ratios))
-        # the same with multi-rate creep, where it ran
-        ref8 = {r["repeat"]: r["particle_steps_per_s"] for r in rows
-                if (r["bonded"], r["grains"], r["threads"], r["code"]) == (bonded, n, th, "snowdem-creep8")
-                and "particle_steps_per_s" in r}
-        ratios8 = [ref8[r["repeat"]] / r["particle_steps_per_s"] for r in ok if r["repeat"] in ref8]
+        ratios8 = _per_repeat_ratios(rows, ok, (bonded, n, th), "snowdem-creep8")
         if ratios8 and not code.startswith("snowdem"):
             s["ratio_creep8_over_code_median"] = float(np.median(ratios8))
             s["ratio_creep8_min"], s["ratio_creep8_max"] = float(min(ratios8)), float(max(ratios8))

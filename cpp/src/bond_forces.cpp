@@ -38,10 +38,9 @@ inline double pressure_melting_factor(const BondLawParams& p, double sigma_n) {
   return x < 0.02 ? 1.0 + x * (1.0 + x * (0.5 + x * (1.0 / 6.0 + x * (1.0 / 24.0)))) : std::exp(x);
 }
 
-// The creep step x = 2 M coef dt s_tr^2 of the exact cubic update (relax_ratio_cubic's argument,
-// the same operations in the same order), gathered into x_max.
+// The largest creep step (bond.hpp, cubic_creep_step) so far, for System::max_creep_step.
 inline void track_creep_step(double M, double coef, double dtp, double s_tr, double& x_max) {
-  const double x = 2.0 * M * coef * dtp * s_tr * s_tr;
+  const double x = cubic_creep_step(M, coef, dtp, s_tr);
   if (x > x_max) x_max = x;
 }
 

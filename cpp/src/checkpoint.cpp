@@ -18,7 +18,8 @@ namespace {
 
 constexpr std::uint64_t kMagic = 0x534E4F5744454D31ULL;  // "SNOWDEM1"
 // 2: a checksum closes the state; 3: bonds split into Bond and BondHistory; 4: Bond keeps
-// 1 / length and the lever of grain i instead of a running age
+// 1 / length and the lever of grain i instead of a running age; 5: the creep time pending
+// (multi-rate creep) and the largest creep step so far
 constexpr std::uint32_t kStateVersion = 5;
 // Version 4 (before multi-rate creep) is read too: it had no creep time pending.
 constexpr std::uint32_t kOldestStateVersion = 4;
@@ -214,6 +215,7 @@ void System::load_state_(const std::string& full) {
   check(std::isfinite(dt_) && dt_ > 0.0 && dt_crit_ > 0.0 && std::isfinite(time_scale_) && time_scale_ >= 1.0,
         "time step or time scale");
   check(std::isfinite(creep_pending_) && creep_pending_ >= 0.0, "creep time pending");
+  check(std::isfinite(creep_x_max_) && creep_x_max_ >= 0.0, "largest creep step");
   st_ = std::move(st);
   nl_ = std::move(nl);
   bonds_ = std::move(bonds);

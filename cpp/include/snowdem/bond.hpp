@@ -132,6 +132,12 @@ inline bool exact_cubic_creep(const IceParams& ice, CreepIntegrator integ) {
   return integ == CreepIntegrator::Exact && ice.creep_law == CreepLaw::Power && ice.creep_exponent == 3.0;
 }
 
+// The creep step x = 2 M coef dt |s_tr|^2 of the exact update with n = 3: its argument below, and
+// what System::max_creep_step reports (the vectorised kernel forms it in the same order).
+inline double cubic_creep_step(double M, double coef, double dt_phys, double s_trial) {
+  return 2.0 * M * coef * dt_phys * s_trial * s_trial;
+}
+
 // sigma / s_tr of the exact update with n = 3, (1 + x)^(-1/2) with x = 2 M coef dt |s_tr|^2.
 // Below x = 1e-4 (the usual step: creep is slow against the grain vibration) the series to x^3
 // is exact to round-off (the next term, 35/128 x^4 <= 2.7e-17, is below half an ulp) and saves
@@ -147,7 +153,7 @@ inline double relax_ratio_cubic(double x) {
 // explicit rule would move it by the old stress's creep; that demonstration-only case is lost).
 inline double relax_ratio(const IceParams& ice, CreepIntegrator integ, double M, double coef, double dt_phys,
                           double s_trial, double s_old) {
-  if (exact_cubic_creep(ice, integ)) return relax_ratio_cubic(2.0 * M * coef * dt_phys * s_trial * s_trial);
+  if (exact_cubic_creep(ice, integ)) return relax_ratio_cubic(cubic_creep_step(M, coef, dt_phys, s_trial));
   if (s_trial == 0.0) return 1.0;
   return relax_stress_general(ice, integ, M, coef, dt_phys, s_trial, s_old) / s_trial;
 }
@@ -156,7 +162,7 @@ inline double relax_ratio(const IceParams& ice, CreepIntegrator integ, double M,
 inline double relax_stress(const IceParams& ice, CreepIntegrator integ, double M, double coef,
                            double dt_phys, double s_trial, double s_old) {
   if (exact_cubic_creep(ice, integ))
-    return s_trial * relax_ratio_cubic(2.0 * M * coef * dt_phys * s_trial * s_trial);
+    return s_trial * relax_ratio_cubic(cubic_creep_step(M, coef, dt_phys, s_trial));
   return relax_stress_general(ice, integ, M, coef, dt_phys, s_trial, s_old);
 }
 

@@ -37,7 +37,8 @@ struct Physics {
 
 // Most OpenMP threads a System may ask for (more than that cannot help and may not be creatable).
 constexpr int kMaxThreads = 256;
-// Largest creep_interval: beyond it the elastic strain of a loaded bond runs far ahead of its creep.
+// Largest creep_interval: a bound chosen far above any useful N (the gain levels off by N = 8-16,
+// benchmarks/README.md); the accuracy limit itself is checked at run time (max_creep_step).
 constexpr long kMaxCreepInterval = 1000;
 // Largest time scale S: beyond it a step spans more physical time than any rate law resolves.
 constexpr double kMaxTimeScale = 1e12;
