@@ -302,15 +302,15 @@ void System::bond_forces_() {
       const double li = dist * b.lever_i, lj = dist - li;
       const Vec3 vrel = (st_.vel[j] - st_.angvel[j].cross(lj * n)) - (st_.vel[i] + st_.angvel[i].cross(li * n));
       const Vec3 vt = vrel - vrel.dot(n) * n;
-      // objective update: carry tangential strains into the current bond plane
-      rotate_into_plane(b.gam_s, n);
+      // objective update: carry tangential strains into the current bond plane (the bending
+      // strain only with rotation: without it, it is not part of the model and is left alone)
+      Vec3 gb_old = Vec3::Zero();
+      rotate_strains_into_plane(b.gam_s, p.rotation ? b.gam_b : gb_old, n);
       const Vec3 gs_old = b.gam_s;
       b.gam_s += vt * (dt * inv_L0);
       double rb = b.radius;
       const double gt_old = b.gam_t;
-      Vec3 gb_old = Vec3::Zero();
       if (p.rotation) {
-        rotate_into_plane(b.gam_b, n);
         gb_old = b.gam_b;
         const Vec3 wrel = st_.angvel[j] - st_.angvel[i];
         const double wn = wrel.dot(n);

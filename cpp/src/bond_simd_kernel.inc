@@ -191,14 +191,36 @@ inline V relax_vec(double M, V coef, double dtp, V3& strain, V& vp, V& x_max) {
   return 0.5 * M * (g2 - g * g);
 }
 
-// rotate_into_plane of vec.hpp
-inline void rotate_into_plane(V3& v, const V3& n) {
-  const V len2 = sqnorm(v);
-  const V d = dot(n, v);
-  const V3 u = sub(v, mul(n, d));
-  const V new2 = sqnorm(u);
-  const V3 scaled = mul(u, vsqrt(len2 / new2));
-  v = sel3(len2 == 0.0, v, sel3(new2 > 0.0, scaled, u));
+// rotate_strains_into_plane of bond.hpp: the series in every lane, rotate_into_plane's division
+// and root only in the intact lanes that need them (a broken lane's strains are not rotated
+// between steps, so its y grows; its result is not stored)
+inline void restore_lane(V3& r, const V3& u, V len2, int l) {
+  const double new2 = u.x[l] * u.x[l] + u.y[l] * u.y[l] + u.z[l] * u.z[l];
+  if (!(new2 > 0.0)) {
+    r.x[l] = u.x[l]; r.y[l] = u.y[l]; r.z[l] = u.z[l];
+    return;
+  }
+  const double f = std::sqrt(len2[l] / new2);
+  r.x[l] = u.x[l] * f; r.y[l] = u.y[l] * f; r.z[l] = u.z[l] * f;
+}
+inline void rotate_strains_into_plane(V3& s, V3& b, const V3& n, const bool* live) {
+  const V ls2 = sqnorm(s), lb2 = sqnorm(b);
+  const V ds = dot(n, s), db = dot(n, b);
+  const V3 us = sub(s, mul(n, ds)), ub = sub(b, mul(n, db));
+  const V one = splat(1.0);
+  const V ps = sel(ls2 == 0.0, one, ls2), pb = sel(lb2 == 0.0, one, lb2);
+  const V q = 1.0 / (ps * pb);
+  const V ys = ds * ds * (pb * q), yb = db * db * (ps * q);
+  V3 rs = mul(us, 1.0 + ys * (0.5 + 0.375 * ys)), rb = mul(ub, 1.0 + yb * (0.5 + 0.375 * yb));
+  const Mask slow_s = ~(ys < kPlaneSeriesLimit), slow_b = ~(yb < kPlaneSeriesLimit);
+  if (any(slow_s | slow_b))
+    for (int l = 0; l < W; ++l) {
+      if (!live[l]) continue;
+      if (slow_s[l]) restore_lane(rs, us, ls2, l);
+      if (slow_b[l]) restore_lane(rb, ub, lb2, l);
+    }
+  s = sel3(ls2 == 0.0, s, rs);
+  b = sel3(lb2 == 0.0, b, rb);
 }
 
 }  // namespace
@@ -264,9 +286,8 @@ BondKernelSums SNOWDEM_SIMD_NAME(const BondKernelArgs& a, std::size_t begin, std
     const V li = dist * lever, lj = dist - li;
     const V3 vrel = sub(sub(vj, cross(wj, mul(lj, n))), add(vi, cross(wi, mul(li, n))));
     const V3 vt = sub(vrel, mul(dot(vrel, n), n));
-    rotate_into_plane(gam_s, n);
+    rotate_strains_into_plane(gam_s, gam_b, n, live);
     gam_s = add(gam_s, mul(vt, dt * inv_L0));
-    rotate_into_plane(gam_b, n);
     const V3 wrel = sub(wj, wi);
     const V wn = dot(wrel, n);
     const V peripheral = dt * rb * inv_L0;

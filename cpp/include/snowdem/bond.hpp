@@ -138,6 +138,32 @@ inline double cubic_creep_step(double M, double coef, double dt_phys, double s_t
   return 2.0 * M * coef * dt_phys * s_trial * s_trial;
 }
 
+// The objective update of a bond's shear and bending strains (rotate_into_plane of vec.hpp on
+// both): each loses its part along the new bond axis, d = n . v, and gets its length back by the
+// factor sqrt(|v|^2 / (|v|^2 - d^2)) = (1 - y)^(-1/2), y = d^2 / |v|^2 (|n| = 1 to round-off).
+// In a step a bond turns by far less than 1e-3 rad, so y is tiny and the series 1 + y/2 + 3y^2/8
+// is exact to round-off (below y = 1e-6 the next term, 5/16 y^3, is under 3e-19); one division
+// serves both vectors (1 / |s|^2 = |b|^2 q, 1 / |b|^2 = |s|^2 q, q = 1 / (|s|^2 |b|^2)). Where y
+// is above the limit -- a bond turned fast, or the product of the squared lengths out of range
+// (y is then inf or NaN) -- the vector takes rotate_into_plane's division and root. These were
+// the step's only roots and divisions besides the bond length's (about 15 % of the vectorised
+// kernel's time); the vectorised kernels repeat this lane by lane. A zero vector stays as it is.
+inline void rotate_strains_into_plane(Vec3& s, Vec3& b, const Vec3& n) {
+  const double ls2 = s.squaredNorm(), lb2 = b.squaredNorm();
+  const double ds = n.dot(s), db = n.dot(b);
+  const Vec3 us = s - n * ds, ub = b - n * db;
+  const double ps = ls2 == 0.0 ? 1.0 : ls2, pb = lb2 == 0.0 ? 1.0 : lb2;
+  const double q = 1.0 / (ps * pb);
+  const double ys = ds * ds * (pb * q), yb = db * db * (ps * q);
+  auto restored = [](const Vec3& u, double len2, double y) -> Vec3 {
+    if (y < simd::kPlaneSeriesLimit) return u * (1.0 + y * (0.5 + 0.375 * y));
+    const double new2 = u.squaredNorm();
+    return new2 > 0.0 ? Vec3(u * std::sqrt(len2 / new2)) : u;
+  };
+  if (ls2 != 0.0) s = restored(us, ls2, ys);
+  if (lb2 != 0.0) b = restored(ub, lb2, yb);
+}
+
 // sigma / s_tr of the exact update with n = 3, (1 + x)^(-1/2) with x = 2 M coef dt |s_tr|^2.
 // Below x = 1e-4 (the usual step: creep is slow against the grain vibration) the series to x^3
 // is exact to round-off (the next term, 35/128 x^4 <= 2.7e-17, is below half an ulp) and saves

@@ -19,6 +19,10 @@ constexpr int kBondStateDoubles = 16;
 // Below this x = 2 M coef dt |s_tr|^2 both kernels relax a stress by a series (bond.hpp,
 // relax_ratio_cubic) instead of a division and a square root.
 constexpr double kRelaxSeriesLimit = 1e-4;
+// Below y = d^2 / |v|^2 (the part of a strain vector v that a bond's turn in one step moved out
+// of its plane, relative) both kernels restore the length of the bond's shear and bending strains
+// by a series (bond.hpp, rotate_strains_into_plane) instead of a division and a square root each.
+constexpr double kPlaneSeriesLimit = 1e-6;
 // Every kernel sums a thread's creep work in this many partial sums, bond k of the thread's
 // range [begin, end) into sum (k - begin) % kCreepLanes, and adds the sums in order at the end:
 // the same rounding in the scalar loop and at every vector width, and no chain of dependent
