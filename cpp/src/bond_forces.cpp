@@ -197,6 +197,7 @@ void System::bond_forces_() {
     a.strength_factor = &b0.strength_factor;
     a.lever_i = &b0.lever_i;
     a.pos = st_.pos[0].data(); a.vel = st_.vel[0].data(); a.angvel = st_.angvel[0].data();
+    a.n_grains = st_.n;
     a.F = bond_F_[0].data(); a.Ti = bond_Ti_[0].data(); a.Tj = bond_Tj_[0].data();
     a.mode = bond_mode_.data();
     a.dt = dt; a.dtp = dtp_creep; a.E = E; a.G = G;

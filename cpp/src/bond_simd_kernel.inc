@@ -129,6 +129,35 @@ inline void transpose(V* r) {
   }
 }
 
+// gather3's three fields from rows of 4 doubles (x, y, z and the next grain's x, unused) moved
+// into lanes by shuffles: 8 loads, 4 inserts and 6 shuffles in place of 24 single loads and the
+// inserts that build three vectors of them (the grains' loads, 6 such triples per block, were the
+// largest share of the kernel's instructions).
+// Every row must have a fourth double after it: the caller takes gather3 where a lane is the
+// last grain. AVX-512 only: with AVX2 the same rows through a 4 x 4 transpose made the whole step
+// 1.5x slower (measured in-process, like the state tiles, see SNOWDEM_SIMD_TILES).
+#if SNOWDEM_SIMD_W == 8
+#define SNOWDEM_SIMD_ROWS 1
+typedef double Row4 __attribute__((vector_size(32), aligned(8)));  // unaligned rows
+inline V3 gather3_rows(const double* base, const long long* off) {
+  // r[k] = the rows of lanes k and k + 4 (each x y z .); then x and z, y and . of two lanes side
+  // by side; then whole fields
+  V r[4];
+  for (int k = 0; k < 4; ++k) {
+    Row4 lo, hi;
+    __builtin_memcpy(&lo, base + off[k], sizeof(Row4));
+    __builtin_memcpy(&hi, base + off[k + 4], sizeof(Row4));
+    r[k] = __builtin_shufflevector(lo, hi, 0, 1, 2, 3, 4, 5, 6, 7);
+  }
+  const Mask even = {0, 8, 2, 10, 4, 12, 6, 14}, odd = {1, 9, 3, 11, 5, 13, 7, 15};
+  const Mask first = {0, 1, 8, 9, 4, 5, 12, 13}, second = {2, 3, 10, 11, 6, 7, 14, 15};
+  const V xz01 = __builtin_shuffle(r[0], r[1], even), y01 = __builtin_shuffle(r[0], r[1], odd);
+  const V xz23 = __builtin_shuffle(r[2], r[3], even), y23 = __builtin_shuffle(r[2], r[3], odd);
+  return {__builtin_shuffle(xz01, xz23, first), __builtin_shuffle(y01, y23, first),
+          __builtin_shuffle(xz01, xz23, second)};
+}
+#endif
+
 constexpr int kFields = kBondStateDoubles;
 constexpr std::size_t kPrefetchBlocks = 4;
 static_assert(kFields % W == 0, "the bond state splits into W x W tiles");
@@ -245,6 +274,7 @@ BondKernelSums SNOWDEM_SIMD_NAME(const BondKernelArgs& a, std::size_t begin, std
     }
     long long kd[W], kk[W], gi[W], gj[W];
     bool live[W];
+    std::size_t last_grain = 0;
     for (int l = 0; l < W; ++l) {
       // a short last block repeats its last bond: the lanes compute the same values from the
       // same inputs (every load comes before every store), so the duplicate writes agree
@@ -255,11 +285,27 @@ BondKernelSums SNOWDEM_SIMD_NAME(const BondKernelArgs& a, std::size_t begin, std
       live[l] = a.intact[k * a.stride_u] != 0;  // broken lanes compute but store nothing
       gi[l] = 3LL * i;
       gj[l] = 3LL * j;
+      // (no std::max: nothing inline from the standard library in these translation units)
+      const std::size_t g = i > j ? i : j;
+      last_grain = g > last_grain ? g : last_grain;
     }
+#ifdef SNOWDEM_SIMD_ROWS
+    const bool rows = last_grain + 1 < a.n_grains;  // a fourth double after every lane's row
+#endif
     // ---- loads
-    const V3 pi = gather3(a.pos, gi), pj = gather3(a.pos, gj);
-    const V3 vi = gather3(a.vel, gi), vj = gather3(a.vel, gj);
-    const V3 wi = gather3(a.angvel, gi), wj = gather3(a.angvel, gj);
+    V3 pi, pj, vi, vj, wi, wj;
+#ifdef SNOWDEM_SIMD_ROWS
+    if (rows) {
+      pi = gather3_rows(a.pos, gi); pj = gather3_rows(a.pos, gj);
+      vi = gather3_rows(a.vel, gi); vj = gather3_rows(a.vel, gj);
+      wi = gather3_rows(a.angvel, gi); wj = gather3_rows(a.angvel, gj);
+    } else
+#endif
+    {
+      pi = gather3(a.pos, gi); pj = gather3(a.pos, gj);
+      vi = gather3(a.vel, gi); vj = gather3(a.vel, gj);
+      wi = gather3(a.angvel, gi); wj = gather3(a.angvel, gj);
+    }
     const bool whole = b0 + W <= end;  // W consecutive bonds
 #ifdef SNOWDEM_SIMD_TILES
     const bool full = whole;

@@ -43,6 +43,7 @@ struct BondKernelArgs {
   const double* lever_i = nullptr;  // r_i / (r_i + r_j)
   // grains, (n, 3) packed
   const double *pos = nullptr, *vel = nullptr, *angvel = nullptr;
+  std::size_t n_grains = 0;
   // per-bond outputs of the intact bonds: force on i, torques on i and j (nb, 3); failure mode
   // (0 = none, else BondFailure, booked by the caller); kBrokenBond marks a bond that was
   // broken already (left untouched, for the caller's contact kernel)
