@@ -38,7 +38,7 @@ def scene(n, bonded, threads, seed=1):
     else:
         sample = sd.Sample(pos, radii)
     system = sd.System(sample, contact_law="ice", temperature_c=-10, threads=threads,
-                       physics={"creep": bonded, "fracture": bonded})
+                       physics={"creep": bonded, "fracture": bonded}, track_orientations=False)  # as compression_test
     zlo, zhi = (pos[:, 2] - radii).min(), (pos[:, 2] + radii).max()
     system.add_plate((0, 0, zlo), (0, 0, 1), friction=0.2)
     top = system.add_plate((0, 0, zhi), (0, 0, -1), friction=0.2)

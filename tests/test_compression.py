@@ -228,9 +228,15 @@ def test_creep_interval_beyond_its_accuracy_warns(sample):
         one = sd.compression_test(sample, **kw)  # every step: nothing to warn about
     x = one.settings["max_creep_step"]
     assert 7 * x > 2e-3
-    with pytest.warns(sd.CreepIntervalWarning, match=r"creep_interval = 8 .* use creep_interval <= [12] "):
+    with pytest.warns(sd.CreepIntervalWarning, match=r"creep_interval = 8 .* use creep_interval <= ") as w:
         eight = sd.compression_test(sample, creep_interval=8, **kw)
     # an update spans 8 steps: its x is about 8 times a step's
     assert eight.settings["max_creep_step"] == pytest.approx(8 * x, rel=0.2)
+    # the interval it suggests is the largest within the limit for that x
+    import re
+
+    suggested = int(re.search(r"use creep_interval <= (\d+) ", str(w[0].message)).group(1))
+    x8 = eight.settings["max_creep_step"] / 8
+    assert (suggested - 1) * x8 <= 1e-3 < suggested * x8
     with pytest.raises(ValueError, match="creep_interval = 8"):
         sd.compression_test(sample, creep_interval=8, strict=True, **kw)

@@ -136,3 +136,23 @@ def test_orientations_of_many_grains_each_follow_the_scheme(threads):
     expected = np.column_stack([np.cos(angle / 2), np.sin(angle / 2)[:, None] * axes])
     assert np.all(np.abs(np.linalg.norm(q, axis=1) - 1.0) < 1e-14)
     assert np.allclose(q, expected, rtol=0, atol=1e-12), np.abs(q - expected).max()
+
+
+def test_untracked_orientations_change_no_trajectory_and_refuse_to_be_read():
+    # orientations are output only: a bonded, rotating cluster runs bit for bit the same without
+    # them, and reading them then raises (rather than returning the stale start values)
+    from bonded import cube_packing
+
+    pos, radii, bonds = cube_packing(n_side=3)
+    sample = sd.Sample(pos, radii, bonds=bonds, bond_radii=np.full(len(bonds), 0.5 * radii.min()))
+    runs = {}
+    for track in (True, False):
+        s = sd.System(sample, temperature_c=-5, dt=4e-7, threads=1, track_orientations=track)
+        s.angular_velocities[:] = np.random.default_rng(1).normal(0, 50, (len(pos), 3))
+        s.run(300)
+        runs[track] = s
+    for name in ("positions", "velocities", "angular_velocities", "forces", "torques"):
+        assert np.asarray(getattr(runs[True], name)).tobytes() == np.asarray(getattr(runs[False], name)).tobytes(), name
+    assert np.abs(np.asarray(runs[True].orientations)[:, 0] - 1.0).max() > 1e-6  # they did turn
+    with pytest.raises(RuntimeError, match="track_orientations"):
+        runs[False].orientations

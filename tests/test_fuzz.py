@@ -356,6 +356,7 @@ SYSTEM_VALID = {
     "max_initial_overlap": st.floats(0, 1),
     "initial_overlap_plastic": st.booleans(), "max_speed": st.floats(0.1, 1000),
     "energy_check_interval": st.integers(-2, 5000), "creep_interval": st.integers(-1, 1200),
+    "track_orientations": st.booleans(),
 }
 assert set(SYSTEM_VALID) == set(SYSTEM_OPTIONS) | {"contact_law", "temperature_c", "gravity", "dt", "time_scale",
                                                     "physics", "threads"}

@@ -378,6 +378,7 @@ PYBIND11_MODULE(_core, m) {
   field(system_config, "max_initial_overlap", &SystemConfig::max_initial_overlap, "");
   field(system_config, "initial_overlap_plastic", &SystemConfig::initial_overlap_plastic, "");
   field(system_config, "max_speed", &SystemConfig::max_speed, "");
+  field(system_config, "track_orientations", &SystemConfig::track_orientations, "");
   field(system_config, "energy_check_interval", &SystemConfig::energy_check_interval, "");
   field(system_config, "threads", &SystemConfig::threads, "");
 
@@ -455,6 +456,9 @@ PYBIND11_MODULE(_core, m) {
       .def_property_readonly("masses", [](py::object self) { return scalar_view(self.cast<System&>().state().mass, self); })
       .def_property_readonly("inertias", [](py::object self) { return scalar_view(self.cast<System&>().state().inertia, self); })
       .def_property_readonly("orientations", [](py::object self) {
+        if (!self.cast<System&>().config().track_orientations)
+          throw std::runtime_error("orientations are not tracked in this System (track_orientations=False): "
+                                   "build it with track_orientations=True to read them");
         auto& q = self.cast<System&>().state().quat;
         return py::array_t<double>({static_cast<py::ssize_t>(q.size() / 4), static_cast<py::ssize_t>(4)},
                                    {static_cast<py::ssize_t>(4 * sizeof(double)), static_cast<py::ssize_t>(sizeof(double))},

@@ -739,7 +739,7 @@ void System::step() {
       if (!rot) w[i].setZero();  // without rotation, spins are not part of the model
       if (rot) w[i] += h * inv_I[i] * torque[i];
     }
-    if (rot && end > begin) advance_orientations(st_.quat.data() + 4 * begin, st_.angvel[begin].data(), end - begin, h);
+    if (rot && cfg_.track_orientations && end > begin) advance_orientations(st_.quat.data() + 4 * begin, st_.angvel[begin].data(), end - begin, h);
     step_partials_[t] = p;
   }
   double ext_work = 0.0, pmax = 0.0, disp2 = track ? 0.0 : std::numeric_limits<double>::infinity();

@@ -200,7 +200,9 @@ def compression_test(sample, mode="unconfined", strain_rate=4e-3, temperature_c=
     else:
         switches = {**physics_rules(strain_rate, final_strain, temperature_c, tensile, t_form)[0], **dict(physics)}
         physics_reasons = ["physics switches given by the user"]
-    options = {"max_initial_overlap": 0.25, "initial_overlap_plastic": True, **system_options}
+    # orientations are never read here (no result holds them): not integrating them is 4-5 % of a step
+    options = {"max_initial_overlap": 0.25, "initial_overlap_plastic": True, "track_orientations": False,
+               **system_options}
     system = System(sample, contact_law=contact_law, temperature_c=temperature_c, physics=switches, threads=threads,
                     **options)
     scaling = choose_time_scaling(sample.n_grains, system.dt, strain_rate, final_strain, temperature_c, grain_d,

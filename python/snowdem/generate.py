@@ -64,7 +64,7 @@ COMPACTION_SPEED = 0.1         # m/s: inertial number ~3e-3 at the stresses of c
 def _soft_system(spec, pos, radii, friction, cohesive, threads):
     return System(Sample(pos, radii), contact_law="hertz", temperature_c=spec.temperature_c,
                   youngs_modulus=DEPOSITION_MODULUS, poisson_ratio=0.3, friction=friction, restitution=0.3,
-                  local_damping=0.3, threads=threads,
+                  local_damping=0.3, threads=threads, track_orientations=False,  # never read
                   physics={**_SOFT, "bond_formation": cohesive, "fracture": True},
                   bond_formation_time=0.0, bond_formation_radius_ratio=0.3,
                   # strong enough that a tall deposit does not collapse under its weight

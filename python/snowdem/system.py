@@ -46,6 +46,7 @@ SYSTEM_OPTIONS = {
     "initial_overlap_plastic": "initial overlaps are permanent flattening: contacts start at zero force",
     "max_speed": "grain speed (m/s) counted as a numerical blow-up",
     "energy_check_interval": "steps between energy-balance checks",
+    "track_orientations": "integrate the grains' orientations (True, default); False skips them (output only: no force depends on them) and `orientations` then raises",
 }
 
 

@@ -102,6 +102,10 @@ struct SystemConfig {
                                         // of a snow test legitimately moves this fast
   long energy_check_interval = 2000;    // steps
   int threads = 0;                      // 0 = OpenMP default
+  // Integrate the grains' orientation quaternions. They are output only -- no force on a sphere
+  // depends on them -- so a run that never reads them (compression_test, the peer benchmark)
+  // skips their update, 4-5 % of a bonded step; orientations then raise instead of lying.
+  bool track_orientations = true;
   IceParams ice;
   Physics physics;
 };
