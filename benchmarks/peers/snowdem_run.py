@@ -24,9 +24,12 @@ def build(sc, bonded, threads, contact_law="hertz", creep_interval=1):
         sample = sd.Sample(pos, radii, bonds=bonds, bond_radii=np.full(len(bonds), common.BOND_RADIUS))
     else:
         sample = sd.Sample(pos, radii)
-    # no orientations: no force depends on them, and LAMMPS' and LIGGGHTS' sphere atoms carry none
     opts = dict(youngs_modulus=common.YOUNG, poisson_ratio=common.POISSON, density=common.DENSITY,
-                friction=common.FRICTION, skin=common.SKIN, track_orientations=False)
+                friction=common.FRICTION, skin=common.SKIN)
+    # no orientations: no force depends on them, and LAMMPS' and LIGGGHTS' sphere atoms carry none
+    # (builds before 2026-12-14 have no such option: ab.py may compare against them)
+    if "track_orientations" in sd.system.SYSTEM_OPTIONS:
+        opts["track_orientations"] = False
     if contact_law == "hertz":
         opts["restitution"] = common.RESTITUTION
     if creep_interval != 1:
