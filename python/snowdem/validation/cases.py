@@ -506,17 +506,27 @@ class ConfinedTemperature(Case):
                  "10-20 %) below 1 at -4 C, and larger at -16 C than at -4 C")
     temperatures = (-4.0, -16.0)
     in_default_tests = True
-    known_deviation = ("quick level: the gradient rises with strain at both temperatures (20-30 % over 10-20 %: "
-                       "x1.15 at -4 C, x1.09 at -16 C), the densifying packing stiffening, with no split at -10 C. "
+    known_deviation = ("quick level, mean of 4 samples: the gradient rises with strain at both temperatures (20-30 % "
+                       "over 10-20 %: x1.09 at -4 C, x1.05 at -16 C), with no split at -10 C; sample by sample the "
+                       "scatter is larger than the effect sought (-4 C: 0.88, 1.71, 0.91, 0.88; -16 C: 1.00, 0.98, "
+                       "0.88, 1.32; one sample, seed 1, gave 1.15 / 1.09 before commit 1e58cbe and "
+                       "0.88 / 1.00 after it, from its change of rounding alone). "
                        "Likely cause: past the yield point the stress is carried by grain contacts, whose laws "
                        "depend on temperature only through hardness and friction and do not creep; the paper "
                        "ascribes the split to creep at the micro-scale. Full level (paper's 511 sample): x1.82 at "
                        "-4 C, x1.70 at -16 C, the same picture")
 
+    @staticmethod
+    def seeds(level):
+        # one 147-grain sample's gradient ratio moves with its realisation (a change of rounding in
+        # the bond kernel took seed 1 from 1.15 / 1.09 to 0.88 / 1.00 at -4 / -16 C): the mean of 4
+        return (1, 2, 3, 4) if level == "quick" else (1,)
+
     def points(self, level):
         fs = 0.3 if level == "quick" else 0.4
-        return {f"T_{t:g}": point(level, strain_rate=4.0, temperature_c=t, final_strain=fs, mode="confined",
-                                  density=511.0, coordination=3.5) for t in self.temperatures}
+        return {f"T_{t:g}_seed_{seed}": point(level, strain_rate=4.0, temperature_c=t, final_strain=fs,
+                                              mode="confined", density=511.0, coordination=3.5, seed=seed)
+                for t in self.temperatures for seed in self.seeds(level)}
 
     def plot(self, results):
         from ..plot import plot_confined_stress_density
@@ -535,11 +545,16 @@ class ConfinedTemperature(Case):
         return slope(0.2, 0.3) / slope(0.1, 0.2)
 
     def judge(self, results, level, samples=None):
-        g = {t: self.gradient_ratio(results[f"T_{t:g}"]) for t in self.temperatures}
+        by_sample = {t: [self.gradient_ratio(results[f"T_{t:g}_seed_{k}"]) for k in self.seeds(level)]
+                     for t in self.temperatures}
+        g = {t: float(np.mean(v)) for t, v in by_sample.items()}
         warm, cold = g[-4.0], g[-16.0]
         ok = warm < 1.0 and cold > warm
         row = literature.find("brittle_confined_regime_separation_temperature", mode="confined").iloc[0]
-        ours = ", ".join(f"{t:g} C: {v:.2f}" for t, v in g.items()) + " (gradient 20-30 % / 10-20 %)"
+        n = len(self.seeds(level))
+        ours = (", ".join(f"{t:g} C: {v:.2f}" for t, v in g.items()) + " (gradient 20-30 % / 10-20 %" +
+                (f", mean of {n} samples: " + "; ".join(f"{t:g} C " + ", ".join(f"{x:.2f}" for x in v)
+                                                         for t, v in by_sample.items()) if n > 1 else "") + ")")
         gaps = []
         if warm >= 1.0:
             gaps.append(f"gradient rising at -4 C (x{warm:.2f})")
@@ -547,7 +562,7 @@ class ConfinedTemperature(Case):
             gaps.append(f"-16 C not above -4 C ({cold:.2f} vs {warm:.2f})")
         gap = "; ".join(gaps) or "-"
         return self.outcome(f"two regions split at {row.value:g} C [{literature.short_citation(row)}]", ours, gap,
-                            ok, PAPER, gradient_ratio=g)
+                            ok, PAPER, gradient_ratio=g, gradient_ratio_by_sample=by_sample)
 
 
 CASES = {c.name: c for c in (BrittleSawtooth(), BrittleOnsetAtLowDensity(), TransitionalSoftening(),
