@@ -130,7 +130,7 @@ inline void transpose(V* r) {
 }
 
 // gather3's three fields from rows of 4 doubles (x, y, z and the next grain's x, unused) moved
-// into lanes by shuffles: 8 loads, 4 inserts and 6 shuffles in place of 24 single loads and the
+// into lanes by shuffles: 8 loads, 4 inserts and 7 shuffles in place of 24 single loads and the
 // inserts that build three vectors of them (the grains' loads, 6 such triples per block, were the
 // largest share of the kernel's instructions).
 // Every row must have a fourth double after it: the caller takes gather3 where a lane is the

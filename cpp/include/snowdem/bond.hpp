@@ -145,9 +145,10 @@ inline double cubic_creep_step(double M, double coef, double dt_phys, double s_t
 // is exact to round-off (below y = 1e-6 the next term, 5/16 y^3, is under 3e-19); one division
 // serves both vectors (1 / |s|^2 = |b|^2 q, 1 / |b|^2 = |s|^2 q, q = 1 / (|s|^2 |b|^2)). Where y
 // is above the limit -- a bond turned fast, or the product of the squared lengths out of range
-// (y is then inf or NaN) -- the vector takes rotate_into_plane's division and root. These were
-// the step's only roots and divisions besides the bond length's (about 15 % of the vectorised
-// kernel's time); the vectorised kernels repeat this lane by lane. A zero vector stays as it is.
+// (y is then inf or NaN) -- the vector takes rotate_into_plane's division and root. Between creep
+// updates these two rotations were the step's only roots and divisions besides the bond
+// length's (the profile's largest spot, about 16 % of the vectorised kernel's samples); the
+// vectorised kernels repeat this lane by lane. A zero vector stays as it is.
 inline void rotate_strains_into_plane(Vec3& s, Vec3& b, const Vec3& n) {
   const double ls2 = s.squaredNorm(), lb2 = b.squaredNorm();
   const double ds = n.dot(s), db = n.dot(b);

@@ -101,17 +101,17 @@ class BrittleOnsetAtLowDensity(Case):
     finding = "brittle failure starts where the sample is least dense"
     tolerance = ("the first quarter of the bonds to break sit in grains of lower mean Voronoi density than the "
                  "bonds as a whole (difference > 0)")
-    known_deviation = ("quick level: the first quarter of the broken bonds sit in denser cells (439 vs 426 kg/m3 "
-                       "Voronoi density; 462 vs 440 with the sample of the previous build). The 147-grain sample "
+    known_deviation = ("quick level: the first quarter of the broken bonds sit in denser cells (436 vs 420 kg/m3 "
+                       "Voronoi density; 439 vs 426 and 462 vs 440 with the samples of earlier builds). The 147-grain sample "
                        "has no height gradient of density like the paper's deposited samples (Fig. 3). Full level "
                        "(the paper's 408 sample, 4e-2 1/s, -2 C) the same: the first 204 broken bonds sit at 474 "
                        "vs 444 kg/m3 over all bonds (+30), so failure starts in the denser cells there too. Read by "
                        "height layers as the paper does (Fig. 3) it is the same: the least dense fifth of the "
                        "paper sample is its bottom (399 kg/m3 against 408-452 above) and holds 7 % of the first "
-                       "broken bonds but 21 % of all bonds (quick sample: bottom, 387 kg/m3, 0 % vs 28 %); the "
+                       "broken bonds but 21 % of all bonds (quick sample: its top, 385 kg/m3, 12 % vs 16 %; with the sample of the builds before 1e58cbe its bottom, 387 kg/m3, 0 % vs 28 %); the "
                        "first breaks sit in the middle three fifths. The paper finds onset in the least dense "
                        "(bottom) region of this sample. Not the platens' friction: with frictionless plates "
-                       "(plate_friction = 0, quick level) the bottom fifth still holds 5 % of the first 22 "
+                       "(plate_friction = 0, quick level, the earlier sample) the bottom fifth still holds 5 % of the first 22 "
                        "broken bonds against 28 % of all bonds")
 
     def points(self, level):
@@ -169,14 +169,15 @@ class TransitionalSoftening(Case):
     finding = "transitional regime at 4e-4 1/s: no abrupt collapse, strain softening after the peak (-4, -10, -16 C)"
     tolerance = "qualitative: regime 'transitional' (no abrupt drop, end stress < 80 % of the peak) at all three"
     temperatures = (-4.0, -10.0, -16.0)
-    known_deviation = ("quick level, calibrated neck creep (F = 1000, docs/physics.md): no collapse at 4e-4 1/s "
-                       "but no softening either -- the stress is still at 96-99 % of its peak (95-135 kPa) at 8 % "
-                       "strain (-4 and -10 C ductile, -16 C with small drops); to 15 % the quick sample keeps "
+    known_deviation = ("quick level, calibrated neck creep (F = 1000, docs/physics.md): no collapse at 4e-4 1/s; "
+                       "-4 and -10 C ductile without softening (at 99-100 % of their 97 and 140 kPa peaks at 8 % "
+                       "strain), -16 C brittle (a 115 kPa peak, 66 % of it at 8 %); with the sample of the builds before 1e58cbe all three "
+                       "stayed at 96-99 % (-16 C with small drops), and to 15 % that sample kept "
                        "hardening (145, 161 kPa at -4, -10 C). Full level (paper sample, 15 %): -4 C ductile and "
                        "hardening (40 kPa at 2 %, 120 kPa at 15 %), -10 and -16 C brittle (peaks 83 and 71 kPa "
                        "at 9.5 and 14.8 %). Likely cause, measured "
                        "(validation/transitional_diagnosis.py): neck growth by pressure sintering (eq. 16), which "
-                       "follows the F-enhanced creep -- with growth off the quick sample peaks at 0.3-1.6 % and "
+                       "follows the F-enhanced creep -- with growth off the earlier quick sample peaks at 0.3-1.6 % and "
                        "softens without collapse to 81-86 % of the peak at 15 % at all three temperatures. With "
                        "bulk-ice creep (F = 1) all three collapsed to 0-8 kPa after an 80-86 kPa peak")
 
@@ -343,7 +344,7 @@ class ConfinedThresholdDensity(Case):
     finding = "the threshold density of a confined test at 4 1/s lies in 420-460 kg/m3 (initial density 408)"
     tolerance = ("inside the measured range: the paper's back-projection of the continuous part of the curve "
                  "(snowdem.analysis.threshold_density)")
-    known_deviation = ("quick level: 545 kg/m3, 85 above the range (563 with the previous build's sample); full "
+    known_deviation = ("quick level: 553 kg/m3, 93 above the range (545 and 563 with the samples of earlier builds); full "
                        "level (the paper's 408 sample, 2,139 grains): 536 kg/m3, 76 above -- so not an artefact "
                        "of the small mould. On the paper sample the bonded skeleton collapses from 98 kPa at 0.1 % "
                        "strain, the stress stays near zero up to 13 % strain, then rises with a last drop at 23 % "
@@ -382,9 +383,9 @@ class SecondBrittleness(Case):
                  "(-10 C); at 4 1/s, -4 C against -16 C; at 4 1/s, N_b 4.0 / r_b/r_g 0.9 against 3.0 / 0.5")
     limit = 1.2
     in_default_tests = True
-    known_deviation = ("quick level: flat in rate (x1.06 from 0.4 to 4 1/s) and temperature (x0.96 from -16 to "
-                       "-4 C) as found, but not in bonding: N_b 4.0, r_b/r_g 0.9 is x3.75 stronger than 3.0, 0.5 at "
-                       "4 1/s. A bond's fracture force scales with its neck area (r_b^2) at every rate in the "
+    known_deviation = ("quick level: nearly flat in rate (x1.16 from 0.4 to 4 1/s) and flat in temperature (x0.99 "
+                       "from -16 to -4 C) as found, but not in bonding: N_b 4.0, r_b/r_g 0.9 is x5.44 stronger than "
+                       "3.0, 0.5 at 4 1/s (x1.06, x0.96 and x3.75 with the sample of the builds before 1e58cbe). A bond's fracture force scales with its neck area (r_b^2) at every rate in the "
                        "model, and at 4 1/s nothing (creep, sintering) relaxes it; the paper's statement covers "
                        "bonding too. Full level (paper samples): temperature flat (x0.98), but rate x1.41 (59 vs "
                        "42 kPa at 4 and 0.4 1/s) and bonding x6.2")
@@ -427,10 +428,10 @@ class SecondBrittlenessTransition(Case):
     rates = (4.0, 0.4, 4e-2, 4e-3)
     temperature_c = -7.5
     in_default_tests = True
-    known_deviation = ("quick level, mean of 4 samples: 96.5, 91.1, 88.4, 82.6 kPa at 4, 0.4, 4e-2, 4e-3 1/s -- "
-                       "flat above 5e-2 1/s as found (x0.94, x0.97 per decade), but from 4e-2 to 4e-3 1/s the "
-                       "yield keeps falling (x0.93; sample by sample x0.85, 1.02, 0.93, 0.99) instead of rising: "
-                       "no transition at 5e-2 1/s. The model's brittle strength rises with falling rate only in "
+    known_deviation = ("quick level, mean of 4 samples: 103.9, 94.9, 93.2, 89.8 kPa at 4, 0.4, 4e-2, 4e-3 1/s -- "
+                       "flat above 5e-2 1/s as found (x0.91, x0.98 per decade), but from 4e-2 to 4e-3 1/s the "
+                       "yield keeps falling (x0.96; sample by sample x0.97, 0.96, 0.98, 0.95; with the sample of the builds before 1e58cbe "
+                       "x0.93, samples x0.85-1.02) instead of rising: no transition at 5e-2 1/s. The model's brittle strength rises with falling rate only in "
                        "the transition (yield_vs_rate: maximum at 4e-4 1/s at -10 C), a decade or more below the "
                        "paper's 5e-2 1/s. Full level (the paper's 408 sample, one seed): 58.6, 43.2, 39.2, 46.0 "
                        "kPa -- now the yield rises below 5e-2 1/s (x1.17 from 4e-2 to 4e-3) as found, but it is "
