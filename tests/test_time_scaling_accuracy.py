@@ -10,8 +10,9 @@ validation/scaling_bias.py). What time scaling must not do is shift the yield st
 tests assert the mean of the paired differences within 3 %, and that every sample peaks inside
 the run. At 4e-2 1/s twelve samples pin the mean to about 0.3 % (default run). At 4e-3 1/s they
 do not: with sd 6 % their mean has a standard error of 1.8 %, and the three blocks of twelve of
-36 samples gave -3.3, +1.6 and -3.4 % (2026-12-14) -- so that case runs 36 samples (standard
-error 1.0 %; mean -1.7 % then) and is marked slow (`python -m pytest -m slow`).
+36 samples gave -3.3, +1.3 and -3.4 % (2026-12-14) -- so that case runs 36 samples (standard
+error 1.0 %; mean -1.8 % then) and is marked slow (`python -m pytest -m slow`). Two of the 36
+peak at 0.31-0.32 % strain there, so that rate runs to 0.5 %.
 """
 import numpy as np
 import pytest
@@ -19,7 +20,7 @@ import pytest
 import snowdem as sd
 
 SEEDS = {4e-2: range(1, 13), 4e-3: range(1, 37)}
-FINAL_STRAIN = {4e-2: 0.003, 4e-3: 0.003}  # past every sample's peak (some peak at 0.19-0.2 %)
+FINAL_STRAIN = {4e-2: 0.003, 4e-3: 0.005}  # past every sample's peak (the latest at 0.32 %)
 
 
 def _paired(tmp_path_factory, rate):
