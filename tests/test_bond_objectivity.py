@@ -48,6 +48,23 @@ def _pairs(monkeypatch, kernel):
     return system, centres
 
 
+def _turn(system, centres, steps):
+    """Turn every pair rigidly about z through its centre by its TURN_PER_STEP, one step at a time
+    (positions set by hand: the grains carry no velocity, so the bond sees the turn alone)."""
+    start = np.array(system.positions)
+    c = np.repeat(centres, 2, axis=0)
+    theta = np.repeat(np.array(TURN_PER_STEP), 2)
+    d = start - c
+    for k in range(1, steps + 1):
+        phi = k * theta
+        cos, sin = np.cos(phi), np.sin(phi)
+        system.positions[:, 0] = c[:, 0] + cos * d[:, 0] - sin * d[:, 1]
+        system.positions[:, 1] = c[:, 1] + sin * d[:, 0] + cos * d[:, 1]
+        system.positions[:, 2] = start[:, 2]
+        system.run(1)
+    return theta
+
+
 def _rot_z(phi):
     c, s = np.cos(phi), np.sin(phi)
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
@@ -57,17 +74,7 @@ def _rot_z(phi):
 def test_rigidly_turned_bond_keeps_its_forces_turned_with_it(monkeypatch, kernel):
     turned, centres = _pairs(monkeypatch, kernel)
     held, _ = _pairs(monkeypatch, kernel)
-    start = np.array(turned.positions)
-    c = np.repeat(centres, 2, axis=0)
-    theta = np.repeat(np.array(TURN_PER_STEP), 2)
-    for k in range(1, STEPS + 1):
-        phi = k * theta
-        cos, sin = np.cos(phi), np.sin(phi)
-        d = start - c
-        turned.positions[:, 0] = c[:, 0] + cos * d[:, 0] - sin * d[:, 1]
-        turned.positions[:, 1] = c[:, 1] + sin * d[:, 0] + cos * d[:, 1]
-        turned.positions[:, 2] = start[:, 2]
-        turned.run(1)
+    theta = _turn(turned, centres, STEPS)
     held.run(STEPS)
     assert turned.bond_counts()["intact"] == len(TURN_PER_STEP)
     F_ref, T_ref = np.array(held.forces), np.array(held.torques)
@@ -84,15 +91,7 @@ def test_turned_pairs_bit_identical_in_every_kernel(monkeypatch):
     results = {}
     for kernel in ("scalar", "auto"):
         system, centres = _pairs(monkeypatch, kernel)
-        start = np.array(system.positions)
-        c = np.repeat(centres, 2, axis=0)
-        theta = np.repeat(np.array(TURN_PER_STEP), 2)
-        for k in range(1, 201):
-            d = start - c
-            phi = k * theta
-            system.positions[:, 0] = c[:, 0] + np.cos(phi) * d[:, 0] - np.sin(phi) * d[:, 1]
-            system.positions[:, 1] = c[:, 1] + np.sin(phi) * d[:, 0] + np.cos(phi) * d[:, 1]
-            system.run(1)
+        _turn(system, centres, 200)
         results[kernel] = (system.bond_kernel, np.array(system.forces), np.array(system.torques))
     if results["auto"][0] == "scalar":
         pytest.skip("no vectorised kernel on this CPU")

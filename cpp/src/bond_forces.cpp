@@ -38,10 +38,14 @@ inline double pressure_melting_factor(const BondLawParams& p, double sigma_n) {
   return x < 0.02 ? 1.0 + x * (1.0 + x * (0.5 + x * (1.0 / 6.0 + x * (1.0 / 24.0)))) : std::exp(x);
 }
 
-// The largest creep step (bond.hpp, cubic_creep_step) so far, for System::max_creep_step.
-inline void track_creep_step(double M, double coef, double dtp, double s_tr, double& x_max) {
+// relax_ratio of bond.hpp, with the creep step x of the exact cubic update (the only law
+// System::max_creep_step reports) gathered into x_max from the one x the ratio is formed of
+inline double relax_ratio_tracked(const BondLawParams& p, double M, double coef, double dtp, double s_tr,
+                                  double s_old, double& x_max) {
+  if (!exact_cubic_creep(p.ice, p.integrator)) return relax_ratio(p.ice, p.integrator, M, coef, dtp, s_tr, s_old);
   const double x = cubic_creep_step(M, coef, dtp, s_tr);
   if (x > x_max) x_max = x;
+  return relax_ratio_cubic(x);
 }
 
 // Relax the magnitude of a vector strain component (shear, bending), keeping its direction.
@@ -51,10 +55,9 @@ inline double relax_vector(const BondLawParams& p, double M, double coef, double
   const double g2 = strain.squaredNorm();
   if (g2 == 0.0) return 0.0;
   const double g_tr = std::sqrt(g2);
-  track_creep_step(M, coef, dtp, M * g_tr, x_max);
   // the previous stress only matters to the explicit rule: no extra root on the hot path
   const double s_old = exact_cubic_creep(p.ice, p.integrator) ? 0.0 : M * strain_old.norm();
-  const double r = relax_ratio(p.ice, p.integrator, M, coef, dtp, M * g_tr, s_old);
+  const double r = relax_ratio_tracked(p, M, coef, dtp, M * g_tr, s_old, x_max);
   const double g = g_tr * r;
   vp += g_tr - g;
   strain *= r;
@@ -330,16 +333,14 @@ void System::bond_forces_() {
         const double fpm = pressure_melting_factor(p, E * b.eps_n);
         const double Cu = p.creep_uniaxial * fpm, Cs = p.creep_shear * fpm;
         const double e_tr = b.eps_n;
-        track_creep_step(E, Cu, dtp_creep, E * e_tr, acc.x_max);
-        b.eps_n = e_tr * relax_ratio(p.ice, p.integrator, E, Cu, dtp_creep, E * e_tr, E * eps_old);
+        b.eps_n = e_tr * relax_ratio_tracked(p, E, Cu, dtp_creep, E * e_tr, E * eps_old, acc.x_max);
         const double dvp = e_tr - b.eps_n;
         b.vp_n += dvp;
         double w = 0.5 * E * (e_tr * e_tr - b.eps_n * b.eps_n) * A * L0;
         w += relax_vector(p, G, Cs, dtp_creep, b.gam_s, gs_old, b.vp_s, acc.x_max) * A * L0;
         if (p.rotation) {
           const double t_tr = b.gam_t;
-          track_creep_step(G, Cs, dtp_creep, G * t_tr, acc.x_max);
-          b.gam_t = t_tr * relax_ratio(p.ice, p.integrator, G, Cs, dtp_creep, G * t_tr, G * gt_old);
+          b.gam_t = t_tr * relax_ratio_tracked(p, G, Cs, dtp_creep, G * t_tr, G * gt_old, acc.x_max);
           b.vp_t += t_tr - b.gam_t;
           w += 0.5 * G * (t_tr * t_tr - b.gam_t * b.gam_t) * bond_polar_over_r2(rb) * L0;
           w += relax_vector(p, E, Cu, dtp_creep, b.gam_b, gb_old, b.vp_b, acc.x_max) * bond_inertia_over_r2(rb) * L0;
