@@ -74,6 +74,19 @@ def relax(pos, radii, gap=GAP, iters=20000):
             raise RuntimeError(f"relax: overlaps left after {sweeps} sweeps")
 
 
+def cpu_model():
+    """The CPU's model name (results of different hosts differ: say which one measured them)."""
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    import platform
+    return platform.processor() or "unknown"
+
+
 def make_packing(n, seed, workdir):
     """Write grains_<n>.txt (x y z r per line) and bonds_<n>.txt (i j r0, 0-based) and a
     scene_<n>.json with the box, plate and counts. Returns the scene dict.

@@ -312,7 +312,7 @@ def markdown(summary, meta, skipped):
     creep8 = any("ratio_creep8_over_code_median" in s for s in summary)
     L = ["# Peer comparison: snowdem, LAMMPS, LIGGGHTS, YADE on the same scene", "",
          f"Written by `python benchmarks/peers/run.py` on {meta['time']} ({meta['cpus']} cpus, "
-         f"{meta['machine']}; 1-min load average {meta['load_average_at_start'][0]:.1f} at start, "
+         f"{meta['machine']}, {meta.get('cpu', 'CPU not recorded')}; 1-min load average {meta['load_average_at_start'][0]:.1f} at start, "
          f"{meta['load_average_at_end'][0]:.1f} at end; OpenMP/MPI wait policy: {meta['wait_policy']}). "
          "Scene and caveats: `benchmarks/peers/README.md`."
          + ("" if meta.get("complete") else " **Partial: the run was interrupted.**"), "",
@@ -425,7 +425,7 @@ def main():
         summary = summarize(rows)
         sc0 = scenes_[args.sizes[0]]
         meta = {"benchmark": "peers", "time": time.strftime("%Y-%m-%dT%H:%M:%S"), "machine": platform.machine(),
-                "cpus": os.cpu_count(), "load_average_at_start": load0, "load_average_at_end": os.getloadavg(), "repeats": args.repeats,
+                "cpu": common.cpu_model(), "cpus": os.cpu_count(), "load_average_at_start": load0, "load_average_at_end": os.getloadavg(), "repeats": args.repeats,
                 "steps": {"snowdem/lammps/liggghts": args.steps, "yade": args.yade_steps, "warmup": args.warmup},
                 "versions": ver, "snowdem_critical_timestep": crit,
                 "scene": {"description": (
