@@ -16,6 +16,7 @@ import time
 import numpy as np
 
 import snowdem as sd
+from host import cpu_model
 from scenes import scene
 
 
@@ -59,7 +60,7 @@ def main():
             if one and two:
                 two[0]["speedup_vs_1_thread"] = two[0]["particle_steps_per_s"] / one[0]["particle_steps_per_s"]
     out = {"benchmark": "throughput", "snowdem_version": sd.__version__, "build_info": sd.build_info,
-           "machine": platform.machine(), "cpus": os.cpu_count(), "time": time.strftime("%Y-%m-%dT%H:%M:%S"),
+           "machine": platform.machine(), "cpu": cpu_model(), "cpus": os.cpu_count(), "time": time.strftime("%Y-%m-%dT%H:%M:%S"),
            "results": rows}
     os.makedirs(os.path.dirname(args.out), exist_ok=True)
     with open(args.out, "w") as f:

@@ -19,6 +19,7 @@ import time
 import warnings
 
 import snowdem as sd
+from host import cpu_model
 
 TABLE1_RATES = (4.0, 0.4, 4e-2, 4e-3, 4e-4, 4e-6)
 TARGET_WALL_S = 600.0
@@ -41,7 +42,7 @@ def main():
                     "final_strain": args.final_strain, "temperature_c": args.temperature_c,
                     "threads": args.threads or sd._core.max_threads(), "target_wall_s": TARGET_WALL_S,
                     "generation_wall_s": generation_wall, "snowdem_version": sd.__version__,
-                    "build_info": sd.build_info, "machine": platform.platform(), "cpu_count": os.cpu_count(),
+                    "build_info": sd.build_info, "machine": platform.platform(), "cpu": cpu_model(), "cpu_count": os.cpu_count(),
                     "time": time.strftime("%Y-%m-%dT%H:%M:%S")},
            "runs": []}
     os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)

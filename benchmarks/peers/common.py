@@ -14,6 +14,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.dirname(HERE))  # benchmarks/, for scenes.py
 
 import scenes  # noqa: E402
+from host import cpu_model  # noqa: E402,F401  (for run.py and host_capacity.py)
 
 # ---- the scene (SI units) ------------------------------------------------------------------
 R_MIN, R_MAX = scenes.R_MIN, scenes.R_MAX
@@ -72,19 +73,6 @@ def relax(pos, radii, gap=GAP, iters=20000):
             return pos, sweeps
         if sweeps > iters:
             raise RuntimeError(f"relax: overlaps left after {sweeps} sweeps")
-
-
-def cpu_model():
-    """The CPU's model name (results of different hosts differ: say which one measured them)."""
-    try:
-        with open("/proc/cpuinfo") as f:
-            for line in f:
-                if line.startswith("model name"):
-                    return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    import platform
-    return platform.processor() or "unknown"
 
 
 def make_packing(n, seed, workdir):

@@ -143,7 +143,7 @@ def main():
             "loglog_slope_of_rate_vs_N": slope,
             "note": "slope 0 = cost exactly linear in N; -0.1 = cost ~ N^1.1"}
     out = {"benchmark": "scaling", "snowdem_version": sd.__version__, "build_info": sd.build_info,
-           "time": time.strftime("%Y-%m-%dT%H:%M:%S"), "cpus": os.cpu_count(),
+           "time": time.strftime("%Y-%m-%dT%H:%M:%S"), "cpu": common.cpu_model(), "cpus": os.cpu_count(),
            "load_average_at_start": load0, "load_average_at_end": os.getloadavg(),
            "omp_wait_policy": "passive" if passive else "runtime default",
            "scene": "benchmarks/peers/common.py (same as the peer comparison), contact_law hertz, dt 4e-7 s",
