@@ -37,12 +37,9 @@ RESULTS = os.path.join(os.path.dirname(HERE), "results")
 CHILD = r"""
 import json, sys, time
 sys.path.insert(0, {here!r})
-import common, snowdem_run
+import snowdem_run
 cfg = json.loads(sys.argv[1])
-with open(cfg["scene_file"]) as f:
-    sc = json.load(f)
-system = snowdem_run.build(sc, cfg["bonded"], cfg["threads"], creep_interval=cfg["creep_interval"])
-system.run(cfg["warmup"])
+system = snowdem_run.warmed_up(cfg)
 print("ready", flush=True)
 sys.stdin.readline()
 t0 = time.perf_counter()

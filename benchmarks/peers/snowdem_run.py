@@ -44,6 +44,16 @@ def build(sc, bonded, threads, contact_law="hertz", creep_interval=1):
     return system
 
 
+def warmed_up(cfg):
+    """The System of a child process of ab.py or host_capacity.py: cfg's scene_file, bonded,
+    threads and creep_interval, run through cfg's warmup steps."""
+    with open(cfg["scene_file"]) as f:
+        sc = json.load(f)
+    system = build(sc, cfg["bonded"], cfg["threads"], creep_interval=cfg["creep_interval"])
+    system.run(cfg["warmup"])
+    return system
+
+
 def main(cfg_path):
     with open(cfg_path) as f:
         cfg = json.load(f)
