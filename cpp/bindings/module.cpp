@@ -420,6 +420,9 @@ PYBIND11_MODULE(_core, m) {
       .def_property_readonly("timestep_reductions", &System::timestep_reductions)
       .def_property_readonly("bond_kernel", &System::bond_kernel,
                              "Kernel of the intact bonds: avx512, avx2, sse2 (vectorised, bit-identical) or scalar")
+      .def_property_readonly("bond_gather", &System::bond_gather,
+                             "How each grain's bond forces are summed: slots (a fixed number per grain, where "
+                             "there are at least 0.5 bonds per grain) or lists; bit-identical")
       .def_property_readonly("threads", &System::threads, "OpenMP threads this System runs on")
       .def_property_readonly("max_creep_step", &System::max_creep_step,
                              "Largest creep step x = 2 M C t s^2 of any intact bond component in any creep update "

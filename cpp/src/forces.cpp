@@ -228,6 +228,7 @@ void System::gather_grains_(double h, GatherSums& sums) {
   const double* __restrict inv_m = st_.inv_mass.data();
   const double* __restrict inv_I = st_.inv_inertia.data();
   GatherSums s;
+  const bool slots = gather_slots_;
 #pragma omp for schedule(static) nowait
   for (std::size_t p = 0; p < n; ++p) {
     Vec3 F = mass[p] * g + st_.ext_force[p];
@@ -244,12 +245,26 @@ void System::gather_grains_(double h, GatherSums& sums) {
       F -= pair_F_[k];
       T += pair_Tj_[k];
     }
-    for (std::uint32_t q = bond_first_.first[p]; q < bond_first_.first[p + 1]; ++q) {
+    // bonds as first grain, then as second grain: the fixed slots first (bond_gather_slots_),
+    // then what the slots did not hold
+    const std::uint32_t K = slots ? System::kGatherSlots : 0;
+    const std::uint32_t* slot = slots ? bond_gather_slots_.data() + 2 * K * p : nullptr;
+    if (slots)
+      for (std::uint32_t s = 0; s < System::kGatherSlots; ++s) {
+        F += bond_F_[slot[s]];
+        T += bond_Ti_[slot[s]];
+      }
+    for (std::uint32_t q = bond_first_.first[p] + K; q < bond_first_.first[p + 1]; ++q) {
       const std::uint32_t b = bond_first_.items[q];
       F += bond_F_[b];
       T += bond_Ti_[b];
     }
-    for (std::uint32_t q = bond_second_.first[p]; q < bond_second_.first[p + 1]; ++q) {
+    if (slots)
+      for (std::uint32_t s = 0; s < System::kGatherSlots; ++s) {
+        F -= bond_F_[slot[K + s]];
+        T += bond_Tj_[slot[K + s]];
+      }
+    for (std::uint32_t q = bond_second_.first[p] + K; q < bond_second_.first[p + 1]; ++q) {
       const std::uint32_t b = bond_second_.items[q];
       F -= bond_F_[b];
       T += bond_Tj_[b];

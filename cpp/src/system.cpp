@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <limits>
 #include <map>
 
@@ -645,10 +646,54 @@ void System::rebuild_bond_topology_() {
   for (std::size_t p = 0; p < n; ++p)
     std::sort(bond_exclusion_.items.begin() + bond_exclusion_.first[p],
               bond_exclusion_.items.begin() + bond_exclusion_.first[p + 1]);
-  // keep the slots of existing bonds (bonds formed during a step append)
-  bond_F_.resize(nb, Vec3::Zero());
-  bond_Ti_.resize(nb, Vec3::Zero());
-  bond_Tj_.resize(nb, Vec3::Zero());
+  // keep the slots of existing bonds (bonds formed during a step append); new bonds' slots are
+  // zeros (where the padding rows were before), and the two padding rows go after the last bond
+  const std::size_t kept = std::min(nb, bond_F_.size() >= 2 ? bond_F_.size() - 2 : std::size_t(0));
+  bond_F_.resize(nb + 2);
+  bond_Ti_.resize(nb + 2);
+  bond_Tj_.resize(nb + 2);
+  for (std::size_t k = kept; k < nb; ++k) {
+    bond_F_[k].setZero();
+    bond_Ti_[k].setZero();
+    bond_Tj_[k].setZero();
+  }
+  index_bond_gather_slots_();
+}
+
+// The gather's fixed slots (system.hpp, bond_gather_slots_): each grain's first kGatherSlots bonds as
+// first grain and as second grain, the rest padded with the rows that add nothing -- bond row nb
+// (-0.0 everywhere: x + -0.0 == x for every x, signed zeros included) for the sums F += F_b,
+// T += Ti_b, and row nb + 1 (+0.0 force, since x - +0.0 == x; -0.0 torque) for F -= F_b, T += Tj_b.
+// The sums keep their order, so the forces are bit-identical to the plain loops'. Used where there
+// are bonds enough to fill the slots (environment SNOWDEM_GATHER_SLOTS = on | off overrides, for tests).
+void System::index_bond_gather_slots_() {
+  const std::size_t n = st_.n, nb = bonds_.size();
+  const Vec3 minus_zero(-0.0, -0.0, -0.0);
+  bond_F_[nb] = minus_zero;
+  bond_Ti_[nb] = minus_zero;
+  bond_Tj_[nb] = minus_zero;
+  bond_F_[nb + 1] = Vec3::Zero();
+  bond_Ti_[nb + 1] = minus_zero;
+  bond_Tj_[nb + 1] = minus_zero;
+  // measured (benchmarks/README.md, session 11): x1.06-1.11 from 1 to 2.8 bonds per grain, x1.035-1.065
+  // at 5, x1.00 at 0.5, x0.86 with none (six padding rows per grain for nothing)
+  const char* want = std::getenv("SNOWDEM_GATHER_SLOTS");
+  const std::string w = want ? want : "auto";
+  gather_slots_ = w == "on" || (w != "off" && 4 * nb >= n && nb > 0);
+  if (!gather_slots_) {
+    bond_gather_slots_.clear();
+    return;
+  }
+  const std::size_t K = kGatherSlots;
+  bond_gather_slots_.assign(2 * K * n, 0);
+  for (std::size_t p = 0; p < n; ++p) {
+    std::uint32_t* slot = bond_gather_slots_.data() + 2 * K * p;
+    for (std::size_t s = 0; s < K; ++s) {
+      const std::size_t q1 = bond_first_.first[p] + s, q2 = bond_second_.first[p] + s;
+      slot[s] = q1 < bond_first_.first[p + 1] ? bond_first_.items[q1] : static_cast<std::uint32_t>(nb);
+      slot[K + s] = q2 < bond_second_.first[p + 1] ? bond_second_.items[q2] : static_cast<std::uint32_t>(nb + 1);
+    }
+  }
 }
 
 // Bonds formed or grown: recompute the stability limit. An automatic time step follows it
@@ -851,7 +896,7 @@ std::size_t System::memory_bytes() const {
   b += bytes(nl_.pi) + bytes(nl_.pj) + bytes(nl_.first) + bytes(nl_.as_second) + bytes(nl_.hist) + bytes(nl_.ref_pos);
   b += bytes(bonds_) + bytes(bond_history_) + bytes(bond_first_) + bytes(bond_second_) + bytes(bond_exclusion_);
   b += bytes(pair_F_) + bytes(pair_Ti_) + bytes(pair_Tj_) + bytes(pair_live_);
-  b += bytes(bond_F_) + bytes(bond_Ti_) + bytes(bond_Tj_);
+  b += bytes(bond_F_) + bytes(bond_Ti_) + bytes(bond_Tj_) + bytes(bond_gather_slots_);
   b += bytes(bond_mode_);
   b += bytes(wall_F_) + bytes(wall_T_) + bytes(wall_live_) + bytes(wall_slots_) + bytes(wall_dissipation_);
   for (const Wall& w : walls_) b += bytes(w.hist) + bytes(w.candidates);

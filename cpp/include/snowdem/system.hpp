@@ -191,6 +191,8 @@ class System {
   // Which kernel updates the intact bonds: "avx512", "avx2", "sse2" (vectorised, bit-identical
   // to the scalar one) or "scalar" (laws the vectorised kernel does not cover, other CPUs).
   const char* bond_kernel() const;
+  // how the gather reads each grain's bond rows: "slots" (fixed slots) or "lists" (loops)
+  const char* bond_gather() const { return gather_slots_ ? "slots" : "lists"; }
   using BondKernelFn = simd::BondKernelSums (*)(const simd::BondKernelArgs&, std::size_t, std::size_t);
   // The largest creep step x = 2 M C t s_tr^2 (exact power law, n = 3; t the physical time a creep
   // update spans: creep_interval steps) of any intact bond's component in any creep update since
@@ -257,7 +259,18 @@ class System {
   // per-interaction force buffers (deterministic gather, no atomics)
   std::vector<Vec3> pair_F_, pair_Ti_, pair_Tj_;
   std::vector<std::uint8_t> pair_live_;  // 1: the pair's slots hold a force (else zeros)
+  // per bond: the force on i and the torques on i and j; two padding rows after the last bond
+  // (index_bond_gather_slots_)
   std::vector<Vec3> bond_F_, bond_Ti_, bond_Tj_;
+  // The gather's fixed slots: for grain p, 2 kGatherSlots bond indices from
+  // bond_gather_slots_[2 kGatherSlots p] -- its first kGatherSlots bonds as first grain, then as
+  // second grain, padded with rows that add nothing; a grain's further bonds come from the
+  // incidence rows. A fixed number of rows per grain instead of loops whose trip counts change
+  // from grain to grain (exits a branch predictor cannot know), with loads that do not wait on them.
+  static constexpr std::uint32_t kGatherSlots = 3;
+  std::vector<std::uint32_t> bond_gather_slots_;
+  bool gather_slots_ = false;
+  void index_bond_gather_slots_();
   // the walls' candidate grains' force and torque slots (all walls, wall after wall; Wall::slot_begin),
   // 1 where a slot holds a force, and each grain's slots in wall order (for the gather). Rebuilt
   // with the candidate lists (index_wall_slots_, when wall_slots_valid_ is false).
