@@ -56,17 +56,14 @@ def _assert_identical(a, b):
         assert a[k].tobytes() == b[k].tobytes(), f"{k} differs: max |diff| {np.max(np.abs(a[k] - b[k]))}"
 
 
-def test_fcc_packing_fills_more_than_the_slots():
-    pos, _, bonds = _fcc()
-    per_side = max(np.bincount(bonds[:, 0]).max(), np.bincount(bonds[:, 1]).max())
-    assert per_side >= 6  # beyond the slots (3), so the loops after them run too
-
-
 @pytest.mark.parametrize("case", ["fracture", "healing"])
 def test_slots_are_bit_identical_to_the_loops(monkeypatch, case):
     options = dict(WEAK)
     if case == "healing":  # new bonds are appended during the run
         options.update(physics={"bond_formation": True}, bond_formation_time=2e-3, packing=cube_packing, steps=600)
+    else:  # beyond the slots (3) on a side, so the loops after them run too
+        _, _, bonds = _fcc()
+        assert max(np.bincount(bonds[:, 0]).max(), np.bincount(bonds[:, 1]).max()) >= 6
     name, counts, state = _run(monkeypatch, "on", **options)
     ref_name, ref_counts, ref = _run(monkeypatch, "off", **options)
     assert (name, ref_name) == ("slots", "lists")

@@ -29,6 +29,9 @@ import subprocess
 import sys
 
 HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, HERE)
+import common  # noqa: E402
+
 RESULTS = os.path.join(os.path.dirname(HERE), "results")
 
 # one timed run of the peer scene; prints "ready" after setup and warm-up, starts when a line
@@ -87,18 +90,15 @@ def main():
     ap.add_argument("--out", default=os.path.join(RESULTS, "host_capacity.json"))
     ap.add_argument("--md", default=os.path.join(RESULTS, "host_capacity.md"))
     args = ap.parse_args()
-    sys.path.insert(0, HERE)
-    import common  # noqa: E402  (benchmarks/peers on the path first)
 
     started = datetime.datetime.now().isoformat(timespec="seconds")
     rows = []
     for scene in args.scenes:
         for n in args.sizes:
-            sc = common.make_packing(n, 1, os.path.join(HERE, "work"))
+            common.make_packing(n, 1, os.path.join(HERE, "work"))  # writes scene_<n>.json if missing
             base = dict(scene_file=os.path.join(HERE, "work", f"scene_{n}.json"), bonded=scene == "bonded",
                         warmup=args.warmup, seconds=args.seconds, chunk=args.chunk, grains=n,
                         creep_interval=args.creep_interval if scene == "bonded" else 1)
-            assert sc["grains"] == n
             for r in range(args.repeats):
                 load = os.getloadavg()[0]
                 solo = run_together([dict(base, threads=1)])[0]

@@ -229,6 +229,7 @@ void System::gather_grains_(double h, GatherSums& sums) {
   const double* __restrict inv_I = st_.inv_inertia.data();
   GatherSums s;
   const bool slots = gather_slots_;
+  const std::uint32_t K = slots ? System::kGatherSlots : 0;  // rows a grain's bond slots hold per side
 #pragma omp for schedule(static) nowait
   for (std::size_t p = 0; p < n; ++p) {
     Vec3 F = mass[p] * g + st_.ext_force[p];
@@ -247,7 +248,6 @@ void System::gather_grains_(double h, GatherSums& sums) {
     }
     // bonds as first grain, then as second grain: the fixed slots first (bond_gather_slots_),
     // then what the slots did not hold
-    const std::uint32_t K = slots ? System::kGatherSlots : 0;
     const std::uint32_t* slot = slots ? bond_gather_slots_.data() + 2 * K * p : nullptr;
     if (slots)
       for (std::uint32_t s = 0; s < System::kGatherSlots; ++s) {
