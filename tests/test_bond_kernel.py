@@ -12,7 +12,7 @@ import pytest
 
 import snowdem as sd
 
-from bonded import cube_packing as _packing
+from bonded import CREEP_ONLY, bonded_chain, cube_packing as _packing
 
 KERNELS = ("sse2", "avx2", "avx512")
 
@@ -118,3 +118,32 @@ def test_laws_outside_the_vector_kernel_run_the_scalar_one(monkeypatch, options)
     assert system.bond_kernel == "scalar"
     system.run(5)  # and it runs
     assert np.isfinite(system.positions).all()
+
+
+@pytest.mark.parametrize("threads", [2, 3])
+@pytest.mark.parametrize("kernel", KERNELS)
+def test_thread_ranges_that_do_not_start_on_a_tile(monkeypatch, kernel, threads):
+    # The bonds are stored in tiles of 8 and the kernels take blocks from multiples of their
+    # width; a thread's range need not start there, and with fewer bonds than threads a range is
+    # empty. Chains of 2 to 22 grains (1 to 21 bonds) stretched and creeping, every thread count
+    # against the scalar kernel, bit for bit: a lane that updated another thread's bond (or a bond
+    # twice) would change the relaxation (so it did, before empty ranges returned at once).
+    for n_grains in (2, 3, 4, 10, 14, 22):
+        states = {}
+        for k in (kernel, "scalar"):
+            monkeypatch.setenv("SNOWDEM_BOND_KERNEL", k)
+            s = bonded_chain(n_grains, threads=threads, physics=CREEP_ONLY)
+            if k == kernel and s.bond_kernel != kernel:
+                pytest.skip(f"this CPU runs {s.bond_kernel}, not {kernel}")
+            s.fix(list(range(n_grains)))  # held, each bond at its own strain (2e-4 to 4e-4)
+            strains = np.linspace(2e-4, 4e-4, n_grains - 1)
+            s.positions[1:, 0] = np.cumsum(2 * 2.5e-3 * (1 + strains))
+            s.time_scale = 1e5
+            s.run(300)
+            b = s.bond_arrays()
+            states[k] = (np.array(s.positions), np.array(b["normal_stress"]), np.array(b["viscoplastic_normal_strain"]),
+                         s.energy()["dissipated_creep"])
+        vec, ref = states[kernel], states["scalar"]
+        assert ref[2].min() > 0.0  # every bond crept
+        for a, r in zip(vec, ref):
+            assert np.array_equal(a, r), n_grains

@@ -518,10 +518,11 @@ PYBIND11_MODULE(_core, m) {
         py::array_t<int> intact(nb), failure(nb);
         auto P = pairs.mutable_unchecked<2>();
         for (py::ssize_t k = 0; k < nb; ++k) {
-          P(k, 0) = B[k].i;
-          P(k, 1) = B[k].j;
-          radius.mutable_data()[k] = B[k].radius;
-          length.mutable_data()[k] = B[k].length;
+          const Bond bk = B.get(static_cast<std::size_t>(k));
+          P(k, 0) = bk.i;
+          P(k, 1) = bk.j;
+          radius.mutable_data()[k] = bk.radius;
+          length.mutable_data()[k] = bk.length;
           double a, b2, c, d;
           s.bond_stresses(static_cast<std::size_t>(k), a, b2, c, d);
           sn.mutable_data()[k] = a;
@@ -529,12 +530,12 @@ PYBIND11_MODULE(_core, m) {
           tt.mutable_data()[k] = c;
           sb.mutable_data()[k] = d;
           // time since formation, to the fracture once broken (the Bond keeps no running age)
-          age.mutable_data()[k] = (B[k].intact ? s.physical_time() : H[k].broken_at) - H[k].formed_at;
+          age.mutable_data()[k] = (bk.intact ? s.physical_time() : H[k].broken_at) - H[k].formed_at;
           broken_at.mutable_data()[k] = H[k].broken_at;
-          intact.mutable_data()[k] = B[k].intact;
+          intact.mutable_data()[k] = bk.intact;
           failure.mutable_data()[k] = H[k].failure;
-          vpn.mutable_data()[k] = B[k].vp_n;
-          en.mutable_data()[k] = B[k].eps_n;
+          vpn.mutable_data()[k] = bk.vp_n;
+          en.mutable_data()[k] = bk.eps_n;
           formed.mutable_data()[k] = H[k].formed_at;
         }
         py::dict d;

@@ -118,23 +118,11 @@ KernelChoice choose_bond_kernel() {
 #endif
 }
 
-// The vectorised kernel reads a bond's mechanical state as 16 consecutive doubles.
-bool bond_layout_ok() {
-  Bond b;
-  const double* r = &b.radius;
-  const double* at[simd::kBondStateDoubles] = {&b.radius, &b.length, &b.cap_radius, &b.eps_n, &b.gam_s[0], &b.gam_s[1],
-                                               &b.gam_s[2], &b.gam_t, &b.gam_b[0], &b.gam_b[1], &b.gam_b[2], &b.vp_n,
-                                               &b.vp_s, &b.vp_t, &b.vp_b, &b.inv_length};
-  for (int c = 0; c < simd::kBondStateDoubles; ++c)
-    if (at[c] != r + c) return false;
-  return true;
-}
-
 }  // namespace
 
 void System::select_bond_kernel_() {
   const KernelChoice c = choose_bond_kernel();
-  bond_kernel_fn_ = bond_layout_ok() ? c.fn : nullptr;
+  bond_kernel_fn_ = c.fn;
   bond_kernel_name_ = bond_kernel_fn_ ? c.name : "scalar";
 }
 
@@ -190,15 +178,7 @@ void System::bond_forces_() {
   simd::BondKernelArgs a;
   if (vec) {
     bond_mode_.resize(nb);
-    Bond& b0 = bonds_[0];
-    static_assert(sizeof(Bond) % sizeof(double) == 0, "bond fields are addressed with a stride in doubles");
-    static_assert(sizeof(Bond) == 160, "the hot bond record: pair, flag, 16 state doubles, strength, lever");
-    a.stride_d = sizeof(Bond) / sizeof(double);
-    a.stride_u = sizeof(Bond) / sizeof(std::uint32_t);
-    a.bi = &b0.i; a.bj = &b0.j; a.intact = &b0.intact;
-    a.state = &b0.radius;
-    a.strength_factor = &b0.strength_factor;
-    a.lever_i = &b0.lever_i;
+    a.tiles = bonds_.data();
     a.pos = st_.pos[0].data(); a.vel = st_.vel[0].data(); a.angvel = st_.angvel[0].data();
     a.n_grains = st_.n;
     a.F = bond_F_[0].data(); a.Ti = bond_Ti_[0].data(); a.Tj = bond_Tj_[0].data();
@@ -238,18 +218,20 @@ void System::bond_forces_() {
         const std::uint8_t m = bond_mode_[k];
         if (m == 0) continue;
         if (m != simd::kBrokenBond) {  // broke this step
-          Bond& b = bonds_[k];
+          Bond b = bonds_.get(k);
           const double rb = b.radius;
           const double sn = E * b.eps_n, tt = G * b.gam_t;
           const Vec3 ts = G * b.gam_s, sb = E * b.gam_b;
           const double dist = (st_.pos[b.j] - st_.pos[b.i]).norm();
           acc.fracture += break_bond(p, b, bond_history_[k], static_cast<BondFailure>(bond_mode_[k]), sn, ts, tt, sb.norm(), rb,
                                      b.length, st_.radius[b.i] + st_.radius[b.j] - dist, physical_time_ + dtp);
+          bonds_.set(k, b);
           bond_F_[k].setZero(); bond_Ti_[k].setZero(); bond_Tj_[k].setZero();
           continue;
         }
       }
-      Bond& b = bonds_[k];
+      // the scalar kernel works on a copy of the bond's record, written back where it changed
+      Bond b = bonds_.get(k);
       const std::uint32_t i = b.i, j = b.j;
       const Vec3 dx = st_.pos[j] - st_.pos[i];
       const double dist = dx.norm();
@@ -294,6 +276,7 @@ void System::bond_forces_() {
             hist.formed_at = physical_time_ + dtp;
             hist.failure = 0;
             hist.contact = ContactHistory();
+            bonds_.set(k, b);
             ++acc.healed;
           }
         } else {
@@ -345,7 +328,7 @@ void System::bond_forces_() {
           w += 0.5 * G * (t_tr * t_tr - b.gam_t * b.gam_t) * bond_polar_over_r2(rb) * L0;
           w += relax_vector(p, E, Cu, dtp_creep, b.gam_b, gb_old, b.vp_b, acc.x_max) * bond_inertia_over_r2(rb) * L0;
         }
-        creep_sums[(k - k_begin) % simd::kCreepLanes] += w;
+        creep_sums[k % simd::kCreepLanes] += w;
         if (p.growth && dvp < 0.0) {
           const double R = b.cap_radius;
           const double rcap = p.max_radius_ratio * R;
@@ -423,6 +406,7 @@ void System::bond_forces_() {
           F.setZero(); Ti.setZero(); Tj.setZero();
         }
       }
+      bonds_.set(k, b);
       bond_F_[k] = F;
       bond_Ti_[k] = Ti;
       bond_Tj_[k] = Tj;
@@ -453,7 +437,8 @@ template void System::bond_forces_<ContactLawKind::Ice>();
 
 void System::bond_stresses(std::size_t k, double& sigma_n, double& tau_s, double& tau_t,
                            double& sigma_b) const {
-  const Bond& b = bonds_.at(k);
+  if (k >= bonds_.size()) throw std::out_of_range("bond index " + std::to_string(k) + " is not below the bond count " + std::to_string(bonds_.size()));
+  const Bond b = bonds_.get(k);
   sigma_n = bond_law_.E * b.eps_n;
   tau_s = bond_law_.G * b.gam_s.norm();
   tau_t = bond_law_.G * b.gam_t;
@@ -463,8 +448,9 @@ void System::bond_stresses(std::size_t k, double& sigma_n, double& tau_s, double
 double System::stored_bonds() const {
   double e = 0.0;
   const double E = bond_law_.E, G = bond_law_.G;
-  for (const Bond& b : bonds_) {
-    if (!b.intact) continue;
+  for (std::size_t k = 0; k < bonds_.size(); ++k) {
+    if (!bonds_.intact(k)) continue;
+    const Bond b = bonds_.get(k);
     const double rb = b.radius, L = b.length;
     const double A = bond_area(rb), I = bond_inertia(rb), J = bond_polar(rb);
     e += 0.5 * (E * b.eps_n * b.eps_n * A * L + G * b.gam_s.squaredNorm() * A * L +

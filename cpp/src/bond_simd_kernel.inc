@@ -1,7 +1,6 @@
 // The intact-bond update of bond_forces.cpp, W bonds per instruction. Included by
 // bond_simd_{sse2,avx2,avx512}.cpp, which define SNOWDEM_SIMD_W, SNOWDEM_SIMD_NAME,
-// SNOWDEM_SIMD_SQRT(v), SNOWDEM_SIMD_ANY(m) (non-zero if any lane's sign bit is set) and, where
-// whole-row tiles pay, SNOWDEM_SIMD_TILES.
+// SNOWDEM_SIMD_SQRT(v) and SNOWDEM_SIMD_ANY(m) (non-zero if any lane's sign bit is set).
 //
 // Every line repeats the scalar kernel's arithmetic in the scalar kernel's order (Eigen's 3-vector
 // dot, norm and cross products evaluate left to right), so the lanes round exactly like the
@@ -102,40 +101,13 @@ inline void store_rows3(double* dst, const V3& v) {
   }
 }
 
-// W x W transpose in registers: log2(W) rounds of a perfect shuffle of the rows (each round
-// rotates the bits of (row, column) by one; after log2(W) rounds row and column have swapped).
-#if SNOWDEM_SIMD_W == 2
-constexpr int kLog2W = 1;
-#define SNOWDEM_LO {0, 2}
-#define SNOWDEM_HI {1, 3}
-#elif SNOWDEM_SIMD_W == 4
-constexpr int kLog2W = 2;
-#define SNOWDEM_LO {0, 4, 1, 5}
-#define SNOWDEM_HI {2, 6, 3, 7}
-#elif SNOWDEM_SIMD_W == 8
-constexpr int kLog2W = 3;
-#define SNOWDEM_LO {0, 8, 1, 9, 2, 10, 3, 11}
-#define SNOWDEM_HI {4, 12, 5, 13, 6, 14, 7, 15}
-#endif
-inline void transpose(V* r) {
-  const Mask lo = SNOWDEM_LO, hi = SNOWDEM_HI;
-  for (int round = 0; round < kLog2W; ++round) {
-    V t[W];
-    for (int i = 0; i < W / 2; ++i) {
-      t[2 * i] = __builtin_shuffle(r[i], r[i + W / 2], lo);
-      t[2 * i + 1] = __builtin_shuffle(r[i], r[i + W / 2], hi);
-    }
-    for (int i = 0; i < W; ++i) r[i] = t[i];
-  }
-}
-
 // gather3's three fields from rows of 4 doubles (x, y, z and the next grain's x, unused) moved
 // into lanes by shuffles: 8 loads, 4 inserts and 7 shuffles in place of 24 single loads and the
 // inserts that build three vectors of them (the grains' loads, 6 such triples per block, were the
 // largest share of the kernel's instructions).
 // Every row must have a fourth double after it: the caller takes gather3 where a lane is the
 // last grain. AVX-512 only: with AVX2 the same rows through a 4 x 4 transpose made the whole step
-// 1.5x slower (measured in-process, like the state tiles, see SNOWDEM_SIMD_TILES).
+// 1.5x slower (measured in-process).
 #if SNOWDEM_SIMD_W == 8
 #define SNOWDEM_SIMD_ROWS 1
 typedef double Row4 __attribute__((vector_size(32), aligned(8)));  // unaligned rows
@@ -158,33 +130,37 @@ inline V3 gather3_rows(const double* base, const long long* off) {
 }
 #endif
 
-constexpr int kFields = kBondStateDoubles;
+// The bond fields a block loads: the mechanical state, then strength factor and lever (BondTile).
+constexpr int kFields = kBondStateDoubles + 2;
 constexpr std::size_t kPrefetchBlocks = 4;
-static_assert(kFields % W == 0, "the bond state splits into W x W tiles");
+constexpr std::size_t kPrefetchTiles = kPrefetchBlocks * W / kBondTile > 0 ? kPrefetchBlocks * W / kBondTile : 1;
+static_assert(kBondTile % W == 0, "a block of W consecutive bonds from a multiple of W lies in one tile");
 
-// A block's bond states as one vector per field: a full block of consecutive bonds by W x W
-// tiles (whole-row loads and a transpose), a short block lane by lane.
-inline void load_state(const double* base, const long long* kd, bool full, V* f) {
+// Where field c of bond k is: tile_offset(k) + c * kBondTile doubles after field 0 of tile 0.
+inline long long tile_offset(std::size_t k) {
+  return static_cast<long long>(k / kBondTile) * kTileDoubles + static_cast<long long>(k % kBondTile);
+}
+// A block's fields [first, first + count) as one vector each: W consecutive bonds (a block from a
+// multiple of W, so within one tile) by one load per field, a short block lane by lane.
+inline void load_state(const double* base, const long long* kd, bool full, V* f, int first, int count) {
+  // unrolled, the test of full outside: as a loop the fields went through the stack
   if (full) {
-    for (int h = 0; h < kFields; h += W) {
-      for (int l = 0; l < W; ++l) __builtin_memcpy(&f[h + l], base + kd[l] + h, sizeof(V));
-      transpose(f + h);
-    }
+#pragma GCC unroll 18
+    for (int c = first; c < first + count; ++c) __builtin_memcpy(&f[c], base + kd[0] + c * kBondTile, sizeof(V));
   } else {
-    for (int c = 0; c < kFields; ++c) f[c] = gather(base + c, kd);
+#pragma GCC unroll 18
+    for (int c = first; c < first + count; ++c) f[c] = gather(base + c * kBondTile, kd);
   }
 }
-// Fields [first, first + count) of the block's states back: whole rows by W x W tiles (count a
-// multiple of W) or lane by lane (intact lanes only).
-inline void store_state(double* base, const long long* kd, bool full, const bool* live, V* f, int first = 0,
-                        int count = kFields) {
-  if (full && count % W == 0) {
-    for (int h = first; h < first + count; h += W) {
-      transpose(f + h);
-      for (int l = 0; l < W; ++l) __builtin_memcpy(base + kd[l] + h, &f[h + l], sizeof(V));
-    }
+// ... and back (a short block: the intact lanes only)
+inline void store_state(double* base, const long long* kd, bool full, const bool* live, const V* f, int first,
+                        int count) {
+  if (full) {
+#pragma GCC unroll 18
+    for (int c = first; c < first + count; ++c) __builtin_memcpy(base + kd[0] + c * kBondTile, &f[c], sizeof(V));
   } else {
-    for (int c = first; c < first + count; ++c) scatter(base + c, kd, f[c], live);
+#pragma GCC unroll 18
+    for (int c = first; c < first + count; ++c) scatter(base + c * kBondTile, kd, f[c], live);
   }
 }
 
@@ -263,26 +239,31 @@ BondKernelSums SNOWDEM_SIMD_NAME(const BondKernelArgs& a, std::size_t begin, std
   const double dt = a.dt, dtp = a.dtp, E = a.E, G = a.G;
   const double inv_T = 1.0 / a.temperature;
   const double T_max = kIcePointK - 1e-3;
-  // the bond records a few blocks ahead, line by line: a block's first touch of its records
-  // otherwise waits on memory once they no longer fit in the caches
-  const std::size_t record_bytes = a.stride_d * sizeof(double);
-  const char* records = reinterpret_cast<const char*>(a.bi);
-  for (std::size_t b0 = begin; b0 < end; b0 += W) {
-    if (b0 + (kPrefetchBlocks + 1) * W <= end) {
-      const char* p = records + (b0 + kPrefetchBlocks * W) * record_bytes;
-      for (std::size_t off = 0; off < W * record_bytes; off += 64) __builtin_prefetch(p + off);
+  if (begin >= end) return {};  // (an empty range has no bond for the lanes to repeat)
+  double* const state = &a.tiles[0].field[0][0];
+  // Blocks start at multiples of W (whole tiles' parts); a thread's range need not: its first
+  // block may start before begin and its last end after end.
+  for (std::size_t b0 = begin / W * W; b0 < end; b0 += W) {
+    // the bond tiles a few blocks ahead, line by line: a block's first touch of its tile
+    // otherwise waits on memory once the bonds no longer fit in the caches
+    if (b0 % kBondTile == 0 && (b0 / kBondTile + kPrefetchTiles + 1) * kBondTile <= end) {
+      const char* p = reinterpret_cast<const char*>(a.tiles + b0 / kBondTile + kPrefetchTiles);
+      for (std::size_t off = 0; off < sizeof(BondTile); off += 64) __builtin_prefetch(p + off);
     }
     long long kd[W], kk[W], gi[W], gj[W];
     bool live[W];
     std::size_t last_grain = 0;
     for (int l = 0; l < W; ++l) {
-      // a short last block repeats its last bond: the lanes compute the same values from the
-      // same inputs (every load comes before every store), so the duplicate writes agree
-      const std::size_t k = b0 + l < end ? b0 + l : end - 1;
+      // lanes outside [begin, end) repeat the range's first or last bond: they compute the same
+      // values from the same inputs (every load comes before every store), so the duplicate
+      // writes agree, and they never touch another thread's bonds
+      const std::size_t k = b0 + l < begin ? begin : b0 + l < end ? b0 + l : end - 1;
       kk[l] = static_cast<long long>(k);
-      kd[l] = static_cast<long long>(k * a.stride_d);
-      const std::uint32_t i = a.bi[k * a.stride_u], j = a.bj[k * a.stride_u];
-      live[l] = a.intact[k * a.stride_u] != 0;  // broken lanes compute but store nothing
+      kd[l] = tile_offset(k);
+      const BondTile& tile = a.tiles[k / kBondTile];
+      const std::size_t lane = k % kBondTile;
+      const std::uint32_t i = tile.pair[lane][0], j = tile.pair[lane][1];
+      live[l] = tile.intact[lane][0] != 0;  // broken lanes compute but store nothing
       gi[l] = 3LL * i;
       gj[l] = 3LL * j;
       // (no std::max: nothing inline from the standard library in these translation units)
@@ -306,14 +287,9 @@ BondKernelSums SNOWDEM_SIMD_NAME(const BondKernelArgs& a, std::size_t begin, std
       vi = gather3(a.vel, gi); vj = gather3(a.vel, gj);
       wi = gather3(a.angvel, gi); wj = gather3(a.angvel, gj);
     }
-    const bool whole = b0 + W <= end;  // W consecutive bonds
-#ifdef SNOWDEM_SIMD_TILES
-    const bool full = whole;
-#else
-    const bool full = false;  // AVX2: lane-by-lane loads measured 8 % faster than 4 x 4 tiles
-#endif
+    const bool whole = b0 >= begin && b0 + W <= end;  // W consecutive bonds of the range
     V f0[kFields];
-    load_state(a.state, kd, full, f0);
+    load_state(state, kd, whole, f0, 0, kFields);
     V rb = f0[0];
     const V L0 = f0[1], cap = f0[2];
     V eps_n = f0[3];
@@ -322,7 +298,7 @@ BondKernelSums SNOWDEM_SIMD_NAME(const BondKernelArgs& a, std::size_t begin, std
     V3 gam_b = {f0[8], f0[9], f0[10]};
     V vp_n = f0[11], vp_s = f0[12], vp_t = f0[13], vp_b = f0[14];
     const V inv_L0 = f0[15];
-    const V sf = gather(a.strength_factor, kd), lever = gather(a.lever_i, kd);
+    const V sf = f0[kStrengthField], lever = f0[kLeverField];
 
     // ---- kinematics
     const V3 dx = sub(pj, pi);
@@ -430,14 +406,14 @@ BondKernelSums SNOWDEM_SIMD_NAME(const BondKernelArgs& a, std::size_t begin, std
     bool all_live = true;
     for (int l = 0; l < W; ++l) all_live &= live[l];
     {
-      V f1[kFields] = {rb, L0, cap, eps_n, gam_s.x, gam_s.y, gam_s.z, gam_t,
-                       gam_b.x, gam_b.y, gam_b.z, vp_n, vp_s, vp_t, vp_b, inv_L0};
-      // whole rows only if every lane is intact; between creep updates only the strains change
-      // (fields 3-10: eps_n, gam_s, gam_t, gam_b), the neck radius and viscoplastic strains not
-      if (a.creep_step)
-        store_state(a.state, kd, full && all_live, live, f1);
-      else
-        store_state(a.state, kd, full && all_live, live, f1, 3, 8);
+      const V f1[kBondStateDoubles] = {rb, L0, cap, eps_n, gam_s.x, gam_s.y, gam_s.z, gam_t,
+                                       gam_b.x, gam_b.y, gam_b.z, vp_n, vp_s, vp_t, vp_b, inv_L0};
+      // whole vectors only if every lane is intact. Only what changes goes back: the strains
+      // (fields 3-10: eps_n, gam_s, gam_t, gam_b) every step, the neck radius (0) and the
+      // viscoplastic strains (11-14) in creep updates; length, cap radius and 1 / length never.
+      const bool full = whole && all_live;
+      if (a.creep_step) store_state(state, kd, full, live, f1, 0, 1);
+      store_state(state, kd, full, live, f1, 3, a.creep_step ? 12 : 8);
     }
     if (whole) {  // whole rows; a lane broken before this step gets its rows from the caller's contact code
       store_rows3(a.F + 3 * b0, F);
@@ -451,13 +427,13 @@ BondKernelSums SNOWDEM_SIMD_NAME(const BondKernelArgs& a, std::size_t begin, std
       scatter3(a.Tj, k3, Tj, live);
     }
     if (a.creep_step) {  // each intact bond once (a short block's repeated lanes add +0.0, which changes no sum)
-      V& sums = creep_sums[((b0 - begin) / W) % kCreepVectors];
+      V& sums = creep_sums[(b0 / W) % kCreepVectors];
       if (whole && all_live) {
         sums = sums + w;
         x_max = sel(x_block > x_max, x_block, x_max);
       } else {
         Mask counted;
-        for (int l = 0; l < W; ++l) counted[l] = live[l] && b0 + l < end ? -1 : 0;
+        for (int l = 0; l < W; ++l) counted[l] = live[l] && b0 + l >= begin && b0 + l < end ? -1 : 0;
         sums = sums + sel(counted, w, splat(0.0));
         x_max = sel(counted & (x_block > x_max), x_block, x_max);
       }

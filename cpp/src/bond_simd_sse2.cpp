@@ -4,6 +4,5 @@
 #define SNOWDEM_SIMD_SQRT(v) ((V)_mm_sqrt_pd((__m128d)(v)))
 #define SNOWDEM_SIMD_ANY(m) _mm_movemask_pd((__m128d)(m))
 #define SNOWDEM_SIMD_W 2
-#define SNOWDEM_SIMD_TILES 1
 #define SNOWDEM_SIMD_NAME bond_kernel_sse2
 #include "bond_simd_kernel.inc"

@@ -90,7 +90,7 @@ std::string System::save_state() const {
   w.vec(st_.inv_mass); w.vec(st_.inv_inertia);
   w.vec(nl_.pi); w.vec(nl_.pj); w.vec(nl_.first); w.vec(nl_.as_second.first); w.vec(nl_.as_second.items);
   w.vec(nl_.hist); w.vec(nl_.ref_pos); w.pod<std::uint64_t>(nl_.builds);
-  w.vec(bonds_);
+  w.vec(bonds_.to_vector());  // the records of before the tiles: the file format is unchanged
   w.vec(bond_history_);
   w.pod<std::uint64_t>(walls_.size());
   for (const Wall& wl : walls_) {
@@ -218,7 +218,7 @@ void System::load_state_(const std::string& full) {
   check(std::isfinite(creep_x_max_) && creep_x_max_ >= 0.0, "largest creep step");
   st_ = std::move(st);
   nl_ = std::move(nl);
-  bonds_ = std::move(bonds);
+  bonds_ = BondTiles::from_vector(bonds);
   bond_history_ = std::move(bond_history);
   walls_ = std::move(walls);
   wall_slots_valid_ = false;

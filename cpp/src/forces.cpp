@@ -393,9 +393,9 @@ double System::stored_contacts() const {
     }
   }
   for (std::size_t k = 0; k < bonds_.size(); ++k) {
-    const Bond& b = bonds_[k];
     const ContactHistory& h = bond_history_[k].contact;
-    if (b.intact || !(h.flags & ContactHistory::kTouching)) continue;
+    if (bonds_.intact(k) || !(h.flags & ContactHistory::kTouching)) continue;
+    const Bond b = bonds_.get(k);
     ContactKinematics kin;
     const Vec3 dx = st_.pos[b.j] - st_.pos[b.i];
     const double dist = dx.norm();

@@ -432,8 +432,9 @@ void System::compute_critical_timestep_() {
       consider(2.0 * std::sqrt(m * e * e / kl), "ice contact with wall '" + w.name + "'");
     }
   }
-  for (const Bond& b : bonds_) {
-    if (!b.intact) continue;
+  for (std::size_t k = 0; k < bonds_.size(); ++k) {
+    if (!bonds_.intact(k)) continue;
+    const Bond b = bonds_.get(k);
     const std::uint32_t i = b.i, j = b.j;
     const double mi = st_.mass[i], mj = st_.mass[j];
     const double Ii = st_.inertia[i], Ij = st_.inertia[j];
@@ -626,22 +627,22 @@ void System::rebuild_bond_topology_() {
   const std::size_t n = st_.n, nb = bonds_.size();
   auto build = [&](Csr& c, bool first) {
     c.first.assign(n + 1, 0);
-    for (const Bond& b : bonds_) ++c.first[(first ? b.i : b.j) + 1];
+    for (std::size_t k = 0; k < nb; ++k) ++c.first[(first ? bonds_.first(k) : bonds_.second(k)) + 1];
     for (std::size_t p = 0; p < n; ++p) c.first[p + 1] += c.first[p];
     c.items.assign(nb, 0);
     std::vector<std::uint32_t> fill(c.first.begin(), c.first.end() - 1);
-    for (std::size_t k = 0; k < nb; ++k) c.items[fill[first ? bonds_[k].i : bonds_[k].j]++] = static_cast<std::uint32_t>(k);
+    for (std::size_t k = 0; k < nb; ++k) c.items[fill[first ? bonds_.first(k) : bonds_.second(k)]++] = static_cast<std::uint32_t>(k);
   };
   build(bond_first_, true);
   build(bond_second_, false);
   // exclusion rows: partner j > i of every bonded pair (intact or broken), sorted
   bond_exclusion_.first.assign(n + 1, 0);
-  for (const Bond& b : bonds_) ++bond_exclusion_.first[b.i + 1];
+  for (std::size_t k = 0; k < nb; ++k) ++bond_exclusion_.first[bonds_.first(k) + 1];
   for (std::size_t p = 0; p < n; ++p) bond_exclusion_.first[p + 1] += bond_exclusion_.first[p];
   bond_exclusion_.items.assign(nb, 0);
   {
     std::vector<std::uint32_t> fill(bond_exclusion_.first.begin(), bond_exclusion_.first.end() - 1);
-    for (const Bond& b : bonds_) bond_exclusion_.items[fill[b.i]++] = b.j;
+    for (std::size_t k = 0; k < nb; ++k) bond_exclusion_.items[fill[bonds_.first(k)]++] = bonds_.second(k);
   }
   for (std::size_t p = 0; p < n; ++p)
     std::sort(bond_exclusion_.items.begin() + bond_exclusion_.first[p],
@@ -894,7 +895,7 @@ std::size_t System::memory_bytes() const {
                   bytes(st_.radius) + bytes(st_.mass) + bytes(st_.inv_mass) + bytes(st_.inertia) +
                   bytes(st_.inv_inertia);
   b += bytes(nl_.pi) + bytes(nl_.pj) + bytes(nl_.first) + bytes(nl_.as_second) + bytes(nl_.hist) + bytes(nl_.ref_pos);
-  b += bytes(bonds_) + bytes(bond_history_) + bytes(bond_first_) + bytes(bond_second_) + bytes(bond_exclusion_);
+  b += bonds_.memory_bytes() + bytes(bond_history_) + bytes(bond_first_) + bytes(bond_second_) + bytes(bond_exclusion_);
   b += bytes(pair_F_) + bytes(pair_Ti_) + bytes(pair_Tj_) + bytes(pair_live_);
   b += bytes(bond_F_) + bytes(bond_Ti_) + bytes(bond_Tj_) + bytes(bond_gather_slots_);
   b += bytes(bond_mode_);
@@ -927,13 +928,13 @@ long System::contact_count() const {
   for (const ContactHistory& h : nl_.hist)
     if ((h.flags & ContactHistory::kTouching) && !(h.flags & ContactHistory::kBonded)) ++c;
   for (std::size_t k = 0; k < bonds_.size(); ++k)
-    if (!bonds_[k].intact && (bond_history_[k].contact.flags & ContactHistory::kTouching)) ++c;
+    if (!bonds_.intact(k) && (bond_history_[k].contact.flags & ContactHistory::kTouching)) ++c;
   return c;
 }
 
 BondCounts System::bond_counts() const {
   BondCounts c;
-  for (const Bond& b : bonds_) (b.intact ? c.intact : c.broken)++;
+  for (std::size_t k = 0; k < bonds_.size(); ++k) (bonds_.intact(k) ? c.intact : c.broken)++;
   c.formed = bonds_formed_;
   c.healed = bonds_healed_;
   return c;

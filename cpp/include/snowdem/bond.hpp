@@ -32,14 +32,14 @@ enum class CreepIntegrator : int { Exact = 0, Implicit = 1, Explicit = 2 };
 // A bond's state is kept in two records, split by how often the step touches them (issue 8):
 // Bond holds what the bond kernel reads and writes every step -- the pair, whether it is
 // intact, the 16 doubles of its mechanical state, its strength and the lever of grain i --
-// 160 bytes, contiguous;
+// 160 bytes, stored field by field in tiles of 8 bonds (BondTiles, bond_tiles.hpp);
 // BondHistory (same index) holds what only formation, fracture and broken pairs use. Before
 // the split one 232-byte record streamed through the caches whole every step.
 struct Bond {
   std::uint32_t i = 0, j = 0;
   std::int32_t intact = 1;
   std::int32_t unused = 0;   // padding: the state starts on an 8-byte boundary
-  // mechanical state: 16 consecutive doubles in this order (the vectorised kernel relies on it)
+  // mechanical state: 16 doubles (simd::BondTile keeps them field by field in this order)
   double radius = 0.0;       // neck radius r_b (m), evolves by eq. 16
   double length = 0.0;       // L_b (m): centre distance when the bond formed
   double cap_radius = 0.0;   // R_ij of eq. 16: the smaller grain radius (m)

@@ -24,23 +24,31 @@ constexpr double kRelaxSeriesLimit = 1e-4;
 // by a series (bond.hpp, rotate_strains_into_plane) instead of a division and a square root each.
 constexpr double kPlaneSeriesLimit = 1e-6;
 // Every kernel sums a thread's creep work in this many partial sums, bond k of the thread's
-// range [begin, end) into sum (k - begin) % kCreepLanes, and adds the sums in order at the end:
+// range [begin, end) into sum k % kCreepLanes, and adds the sums in order at the end:
 // the same rounding in the scalar loop and at every vector width, and no chain of dependent
 // additions through the bond loop (one per bond before, 5-8 % of the vector kernel's time).
 constexpr int kCreepLanes = 8;
 
+// Bonds are stored in tiles of kBondTile (bond_tiles.hpp): each field of a tile's bonds side by
+// side, so that a block of W <= kBondTile consecutive bonds loads every field with one vector
+// load -- the bond records of before had to be transposed into the lanes and back, 8 x 8 tiles
+// of shuffles (benchmarks/README.md, session 12).
+// BondTiles (bond_tiles.hpp) copies whole Bond values in and out; the kernels read the tiles.
+constexpr int kBondTile = 8;
+struct alignas(64) BondTile {
+  std::uint32_t pair[kBondTile][2];   // grains i, j
+  std::int32_t intact[kBondTile][2];  // intact flag, padding
+  // the mechanical state, field by field: radius, length, cap_radius, eps_n, gam_s (3), gam_t,
+  // gam_b (3), vp_n, vp_s, vp_t, vp_b, inv_length; then strength_factor and lever_i
+  double field[kBondStateDoubles + 2][kBondTile];
+};
+static_assert(sizeof(BondTile) == 160 * kBondTile, "a tile holds kBondTile bond records' 160 bytes each");
+// doubles between the same field of bond k and of bond k + kBondTile
+constexpr long long kTileDoubles = sizeof(BondTile) / sizeof(double);
+constexpr int kStrengthField = kBondStateDoubles, kLeverField = kBondStateDoubles + 1;
+
 struct BondKernelArgs {
-  // Bond fields, array-of-structures: field of bond k at ptr[k * stride] (stride in elements
-  // of the field's type: sizeof(Bond) / 8 for doubles, sizeof(Bond) / 4 for the indices).
-  std::size_t stride_d = 0, stride_u = 0;
-  const std::uint32_t *bi = nullptr, *bj = nullptr;
-  const std::int32_t* intact = nullptr;
-  // the 16 consecutive doubles of a bond's mechanical state, in the order of Bond (the caller
-  // checks the layout): radius, length, cap_radius, eps_n, gam_s (3), gam_t, gam_b (3), vp_n,
-  // vp_s, vp_t, vp_b, inv_length (constant: loaded, stored back unchanged)
-  double* state = nullptr;
-  const double* strength_factor = nullptr;
-  const double* lever_i = nullptr;  // r_i / (r_i + r_j)
+  BondTile* tiles = nullptr;
   // grains, (n, 3) packed
   const double *pos = nullptr, *vel = nullptr, *angvel = nullptr;
   std::size_t n_grains = 0;

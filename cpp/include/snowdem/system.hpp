@@ -9,6 +9,7 @@
 
 #include "snowdem/bond.hpp"
 #include "snowdem/bond_simd.hpp"
+#include "snowdem/bond_tiles.hpp"
 #include "snowdem/contact.hpp"
 #include "snowdem/ice.hpp"
 #include "snowdem/neighbors.hpp"
@@ -159,8 +160,7 @@ class System {
   // --- state ---
   ParticleState& state() { return st_; }
   const ParticleState& state() const { return st_; }
-  std::vector<Bond>& bonds() { return bonds_; }
-  const std::vector<Bond>& bonds() const { return bonds_; }
+  const BondTiles& bonds() const { return bonds_; }
   const std::vector<BondHistory>& bond_history() const { return bond_history_; }
   const NeighborList& neighbors() const { return nl_; }
   const SystemConfig& config() const { return cfg_; }
@@ -250,7 +250,7 @@ class System {
   SystemConfig cfg_;
   ParticleState st_;
   NeighborList nl_;
-  std::vector<Bond> bonds_;
+  BondTiles bonds_;
   std::vector<BondHistory> bond_history_;  // bond_history_[k] belongs to bonds_[k]
   Csr bond_first_, bond_second_, bond_exclusion_;  // bond incidence and exclusion rows
   std::vector<Wall> walls_;
