@@ -149,21 +149,25 @@ def _fnv1a(data):
 
 
 def test_checkpoint_of_the_previous_version_resumes_with_nothing_pending():
-    # version 4 ended before the pending creep time and the largest creep step: the same bytes
-    # without them, re-summed
-    a = _held_pair(4e-4, 1, time_scale=1e4)
-    a.run(7)
-    v5 = bytes(a.save_state())
+    # version 4 ended before the pending creep time and the largest creep step: the version-5
+    # fixture's bytes without them, re-summed, resume as the version-5 build ran on (its run had
+    # creep every step, so nothing was pending); since session 12 the bond records of both are
+    # converted on reading (tests/checkpoint_v5.py)
+    import checkpoint_v5
+
+    ref = np.load(checkpoint_v5.FIXTURE)
+    v5 = ref["state"].tobytes()
     magic, version = struct.unpack_from("<QI", v5)
     assert version == 5
     body = bytearray(v5[:-24])  # without the pending creep time, the largest creep step and the checksum
     struct.pack_into("<I", body, 8, 4)
     v4 = bytes(body) + struct.pack("<Q", _fnv1a(body))
-    b = _held_pair(4e-4, 1, time_scale=1e4)
+    b = checkpoint_v5.build()
     b.load_state(v4)
-    a.run(5)
-    b.run(5)
-    assert a.bond_arrays()["normal_stress"].tobytes() == b.bond_arrays()["normal_stress"].tobytes()
+    assert b.max_creep_step == 0.0  # not in version 4
+    b.run(checkpoint_v5.STEPS)
+    for k, v in checkpoint_v5.record(b).items():
+        assert np.array_equal(v, ref[k]), k
 
 
 @pytest.mark.parametrize("value", [0, -3, 1001])

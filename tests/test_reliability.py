@@ -226,6 +226,23 @@ def test_system_load_state_refuses_damage_and_keeps_the_state():
     s.run(10)
 
 
+def test_version_5_checkpoint_restores():
+    # A checkpoint of the state version 5 (bond records with three viscoplastic strains no law
+    # read, before session 12), written by the build of 676fc17 (tests/checkpoint_v5.py), restores
+    # into today's bond records and runs on exactly as that build ran on: the same bits after 300
+    # more steps of a squeezed, creeping, bonded cube.
+    import checkpoint_v5
+
+    ref = np.load(checkpoint_v5.FIXTURE)
+    s = checkpoint_v5.build()
+    s.load_state(ref["state"].tobytes())
+    s.run(checkpoint_v5.STEPS)
+    now = checkpoint_v5.record(s)
+    assert (now["viscoplastic_normal_strain"] != 0).all()  # every bond crept before and after the restore
+    for k, v in now.items():
+        assert np.array_equal(v, ref[k]), k
+
+
 def test_sweep_store_damage(tmp_path):
     with pytest.raises(FileNotFoundError, match="not a snowdem sweep store") as e:
         sd.load(str(tmp_path))

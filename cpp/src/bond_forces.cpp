@@ -51,7 +51,7 @@ inline double relax_ratio_tracked(const BondLawParams& p, double M, double coef,
 // Relax the magnitude of a vector strain component (shear, bending), keeping its direction.
 // Returns the elastic energy density released (J/m^3): 0.5 (s_tr^2 - s^2) / M.
 inline double relax_vector(const BondLawParams& p, double M, double coef, double dtp, Vec3& strain,
-                           const Vec3& strain_old, double& vp, double& x_max) {
+                           const Vec3& strain_old, double& x_max) {
   const double g2 = strain.squaredNorm();
   if (g2 == 0.0) return 0.0;
   const double g_tr = std::sqrt(g2);
@@ -59,7 +59,6 @@ inline double relax_vector(const BondLawParams& p, double M, double coef, double
   const double s_old = exact_cubic_creep(p.ice, p.integrator) ? 0.0 : M * strain_old.norm();
   const double r = relax_ratio_tracked(p, M, coef, dtp, M * g_tr, s_old, x_max);
   const double g = g_tr * r;
-  vp += g_tr - g;
   strain *= r;
   return 0.5 * M * (g2 - g * g);
 }
@@ -270,7 +269,6 @@ void System::bond_forces_() {
             b.gam_s = (F - F.dot(n) * n) / (A * G);
             b.gam_t = 0.0;
             b.gam_b.setZero();
-            b.vp_s = 0.0; b.vp_t = 0.0; b.vp_b = 0.0;
             b.intact = 1;
             b.strength_factor = p.formation_strength_factor;
             hist.formed_at = physical_time_ + dtp;
@@ -320,13 +318,12 @@ void System::bond_forces_() {
         const double dvp = e_tr - b.eps_n;
         b.vp_n += dvp;
         double w = 0.5 * E * (e_tr * e_tr - b.eps_n * b.eps_n) * A * L0;
-        w += relax_vector(p, G, Cs, dtp_creep, b.gam_s, gs_old, b.vp_s, acc.x_max) * A * L0;
+        w += relax_vector(p, G, Cs, dtp_creep, b.gam_s, gs_old, acc.x_max) * A * L0;
         if (p.rotation) {
           const double t_tr = b.gam_t;
           b.gam_t = t_tr * relax_ratio_tracked(p, G, Cs, dtp_creep, G * t_tr, G * gt_old, acc.x_max);
-          b.vp_t += t_tr - b.gam_t;
           w += 0.5 * G * (t_tr * t_tr - b.gam_t * b.gam_t) * bond_polar_over_r2(rb) * L0;
-          w += relax_vector(p, E, Cu, dtp_creep, b.gam_b, gb_old, b.vp_b, acc.x_max) * bond_inertia_over_r2(rb) * L0;
+          w += relax_vector(p, E, Cu, dtp_creep, b.gam_b, gb_old, acc.x_max) * bond_inertia_over_r2(rb) * L0;
         }
         creep_sums[k % simd::kCreepLanes] += w;
         if (p.growth && dvp < 0.0) {

@@ -145,10 +145,10 @@ inline long long tile_offset(std::size_t k) {
 inline void load_state(const double* base, const long long* kd, bool full, V* f, int first, int count) {
   // unrolled, the test of full outside: as a loop the fields went through the stack
   if (full) {
-#pragma GCC unroll 18
+#pragma GCC unroll 16
     for (int c = first; c < first + count; ++c) __builtin_memcpy(&f[c], base + kd[0] + c * kBondTile, sizeof(V));
   } else {
-#pragma GCC unroll 18
+#pragma GCC unroll 16
     for (int c = first; c < first + count; ++c) f[c] = gather(base + c * kBondTile, kd);
   }
 }
@@ -156,10 +156,10 @@ inline void load_state(const double* base, const long long* kd, bool full, V* f,
 inline void store_state(double* base, const long long* kd, bool full, const bool* live, const V* f, int first,
                         int count) {
   if (full) {
-#pragma GCC unroll 18
+#pragma GCC unroll 16
     for (int c = first; c < first + count; ++c) __builtin_memcpy(base + kd[0] + c * kBondTile, &f[c], sizeof(V));
   } else {
-#pragma GCC unroll 18
+#pragma GCC unroll 16
     for (int c = first; c < first + count; ++c) scatter(base + c * kBondTile, kd, f[c], live);
   }
 }
@@ -184,14 +184,13 @@ inline V relax_ratio(double M2, V coef, double dtp, V s_tr, V& x_max) {
 }
 
 // relax_vector of bond_forces.cpp. Its early return for a zero strain needs no select here: at
-// g2 = 0 the ratio is exactly 1, so vp gains +0.0 (vp >= +0), the strain is multiplied by 1 and
-// the work is +0.0, the scalar code's values bit for bit.
-inline V relax_vec(double M, V coef, double dtp, V3& strain, V& vp, V& x_max) {
+// g2 = 0 the ratio is exactly 1, so the strain is multiplied by 1 and the work is +0.0, the
+// scalar code's values bit for bit.
+inline V relax_vec(double M, V coef, double dtp, V3& strain, V& x_max) {
   const V g2 = sqnorm(strain);
   const V g_tr = vsqrt(g2);
   const V r = relax_ratio(2.0 * M, coef, dtp, M * g_tr, x_max);
   const V g = g_tr * r;
-  vp = vp + (g_tr - g);
   strain = mul(strain, r);
   return 0.5 * M * (g2 - g * g);
 }
@@ -296,8 +295,8 @@ BondKernelSums SNOWDEM_SIMD_NAME(const BondKernelArgs& a, std::size_t begin, std
     V3 gam_s = {f0[4], f0[5], f0[6]};
     V gam_t = f0[7];
     V3 gam_b = {f0[8], f0[9], f0[10]};
-    V vp_n = f0[11], vp_s = f0[12], vp_t = f0[13], vp_b = f0[14];
-    const V inv_L0 = f0[15];
+    V vp_n = f0[11];
+    const V inv_L0 = f0[12];
     const V sf = f0[kStrengthField], lever = f0[kLeverField];
 
     // ---- kinematics
@@ -344,13 +343,12 @@ BondKernelSums SNOWDEM_SIMD_NAME(const BondKernelArgs& a, std::size_t begin, std
       const V dvp = e_tr - eps_n;
       vp_n = vp_n + dvp;
       w = 0.5 * E * (e_tr * e_tr - eps_n * eps_n) * A * L0;
-      w = w + relax_vec(G, Cs, dtp, gam_s, vp_s, x_block) * A * L0;
+      w = w + relax_vec(G, Cs, dtp, gam_s, x_block) * A * L0;
       {
         const V t_tr = gam_t;
         gam_t = t_tr * relax_ratio(2.0 * G, Cs, dtp, G * t_tr, x_block);
-        vp_t = vp_t + (t_tr - gam_t);
         w = w + 0.5 * G * (t_tr * t_tr - gam_t * gam_t) * (0.5 * A) * L0;
-        w = w + relax_vec(E, Cu, dtp, gam_b, vp_b, x_block) * (0.25 * A) * L0;
+        w = w + relax_vec(E, Cu, dtp, gam_b, x_block) * (0.25 * A) * L0;
       }
       if (a.growth) {  // neck growth by pressure sintering (eq. 16)
         const V R = cap;
@@ -407,13 +405,13 @@ BondKernelSums SNOWDEM_SIMD_NAME(const BondKernelArgs& a, std::size_t begin, std
     for (int l = 0; l < W; ++l) all_live &= live[l];
     {
       const V f1[kBondStateDoubles] = {rb, L0, cap, eps_n, gam_s.x, gam_s.y, gam_s.z, gam_t,
-                                       gam_b.x, gam_b.y, gam_b.z, vp_n, vp_s, vp_t, vp_b, inv_L0};
+                                       gam_b.x, gam_b.y, gam_b.z, vp_n, inv_L0};
       // whole vectors only if every lane is intact. Only what changes goes back: the strains
       // (fields 3-10: eps_n, gam_s, gam_t, gam_b) every step, the neck radius (0) and the
-      // viscoplastic strains (11-14) in creep updates; length, cap radius and 1 / length never.
+      // viscoplastic normal strain (11) in creep updates; length, cap radius and 1 / length never.
       const bool full = whole && all_live;
       if (a.creep_step) store_state(state, kd, full, live, f1, 0, 1);
-      store_state(state, kd, full, live, f1, 3, a.creep_step ? 12 : 8);
+      store_state(state, kd, full, live, f1, 3, a.creep_step ? 9 : 8);
     }
     if (whole) {  // whole rows; a lane broken before this step gets its rows from the caller's contact code
       store_rows3(a.F + 3 * b0, F);

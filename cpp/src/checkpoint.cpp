@@ -19,10 +19,31 @@ namespace {
 constexpr std::uint64_t kMagic = 0x534E4F5744454D31ULL;  // "SNOWDEM1"
 // 2: a checksum closes the state; 3: bonds split into Bond and BondHistory; 4: Bond keeps
 // 1 / length and the lever of grain i instead of a running age; 5: the creep time pending
-// (multi-rate creep) and the largest creep step so far
-constexpr std::uint32_t kStateVersion = 5;
-// Version 4 (before multi-rate creep) is read too: it had no creep time pending.
+// (multi-rate creep) and the largest creep step so far; 6: Bond without the viscoplastic shear,
+// torsion and bending strains (nothing read them)
+constexpr std::uint32_t kStateVersion = 6;
+// Versions 4 (before multi-rate creep: no creep time pending) and 5 are read too.
 constexpr std::uint32_t kOldestStateVersion = 4;
+
+// Bond as versions 4 and 5 stored it: with the three unused viscoplastic strains after vp_n.
+struct BondRecordV5 {
+  std::uint32_t i, j;
+  std::int32_t intact, unused;
+  double radius, length, cap_radius, eps_n, gam_s[3], gam_t, gam_b[3], vp_n, vp_s, vp_t, vp_b, inv_length,
+      strength_factor, lever_i;
+};
+static_assert(sizeof(BondRecordV5) == 160, "the bond record of checkpoint versions 4 and 5");
+
+Bond from_v5(const BondRecordV5& o) {
+  Bond b;
+  b.i = o.i; b.j = o.j; b.intact = o.intact;
+  b.radius = o.radius; b.length = o.length; b.cap_radius = o.cap_radius; b.eps_n = o.eps_n;
+  b.gam_s = Vec3(o.gam_s[0], o.gam_s[1], o.gam_s[2]);
+  b.gam_t = o.gam_t;
+  b.gam_b = Vec3(o.gam_b[0], o.gam_b[1], o.gam_b[2]);
+  b.vp_n = o.vp_n; b.inv_length = o.inv_length; b.strength_factor = o.strength_factor; b.lever_i = o.lever_i;
+  return b;
+}
 
 // 64-bit FNV-1a over the state bytes: any damaged or truncated state is refused before it is
 // parsed (a flipped bit in an energy term was otherwise read back as inf: found by fuzzing).
@@ -166,7 +187,13 @@ void System::load_state_(const std::string& full) {
   nl.builds = builds;
   std::vector<Bond> bonds;
   std::vector<BondHistory> bond_history;
-  r.vec(bonds);
+  if (version >= 6) {
+    r.vec(bonds);
+  } else {
+    std::vector<BondRecordV5> old;
+    r.vec(old);
+    for (const BondRecordV5& o : old) bonds.push_back(from_v5(o));
+  }
   r.vec(bond_history);
   std::uint64_t nw = 0;
   r.pod(nw);

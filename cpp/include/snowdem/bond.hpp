@@ -31,15 +31,15 @@ enum class CreepIntegrator : int { Exact = 0, Implicit = 1, Explicit = 2 };
 
 // A bond's state is kept in two records, split by how often the step touches them (issue 8):
 // Bond holds what the bond kernel reads and writes every step -- the pair, whether it is
-// intact, the 16 doubles of its mechanical state, its strength and the lever of grain i --
-// 160 bytes, stored field by field in tiles of 8 bonds (BondTiles, bond_tiles.hpp);
+// intact, the 13 doubles of its mechanical state, its strength and the lever of grain i --
+// 136 bytes, stored field by field in tiles of 8 bonds (BondTiles, bond_tiles.hpp);
 // BondHistory (same index) holds what only formation, fracture and broken pairs use. Before
 // the split one 232-byte record streamed through the caches whole every step.
 struct Bond {
   std::uint32_t i = 0, j = 0;
   std::int32_t intact = 1;
   std::int32_t unused = 0;   // padding: the state starts on an 8-byte boundary
-  // mechanical state: 16 doubles (simd::BondTile keeps them field by field in this order)
+  // mechanical state: 13 doubles (simd::BondTile keeps them field by field in this order)
   double radius = 0.0;       // neck radius r_b (m), evolves by eq. 16
   double length = 0.0;       // L_b (m): centre distance when the bond formed
   double cap_radius = 0.0;   // R_ij of eq. 16: the smaller grain radius (m)
@@ -48,12 +48,11 @@ struct Bond {
   Vec3 gam_s = Vec3::Zero(); // shear (engineering), in the plane normal to the bond
   double gam_t = 0.0;        // torsion, peripheral
   Vec3 gam_b = Vec3::Zero(); // bending, peripheral, axis vector in the bond plane
-  // accumulated viscoplastic strains: normal and torsion signed, shear and bending as the
-  // accumulated magnitude of their (vector) increments
+  // accumulated viscoplastic normal strain (signed; the neck grows with its compressive
+  // increments, eq. 16). The shear, torsion and bending components' viscoplastic strains feed
+  // nothing -- no law reads them, no output showed them -- and are not kept (session 12); the
+  // energy their creep releases is in the ledger's creep term.
   double vp_n = 0.0;
-  double vp_s = 0.0;
-  double vp_t = 0.0;
-  double vp_b = 0.0;
   double inv_length = 0.0;   // 1 / length, set with it (set_length): the kernels multiply by it
   double strength_factor = 1.0; // strength relative to the ice strengths (new, weak necks)
   double lever_i = 0.5;      // r_i / (r_i + r_j): grain i's share of the centre distance

@@ -15,7 +15,7 @@
 namespace snowdem {
 namespace simd {
 
-constexpr int kBondStateDoubles = 16;
+constexpr int kBondStateDoubles = 13;
 // Below this x = 2 M coef dt |s_tr|^2 both kernels relax a stress by a series (bond.hpp,
 // relax_ratio_cubic) instead of a division and a square root.
 constexpr double kRelaxSeriesLimit = 1e-4;
@@ -39,10 +39,10 @@ struct alignas(64) BondTile {
   std::uint32_t pair[kBondTile][2];   // grains i, j
   std::int32_t intact[kBondTile][2];  // intact flag, padding
   // the mechanical state, field by field: radius, length, cap_radius, eps_n, gam_s (3), gam_t,
-  // gam_b (3), vp_n, vp_s, vp_t, vp_b, inv_length; then strength_factor and lever_i
+  // gam_b (3), vp_n, inv_length; then strength_factor and lever_i
   double field[kBondStateDoubles + 2][kBondTile];
 };
-static_assert(sizeof(BondTile) == 160 * kBondTile, "a tile holds kBondTile bond records' 160 bytes each");
+static_assert(sizeof(BondTile) == 136 * kBondTile, "a tile holds kBondTile bond records of 136 bytes each");
 // doubles between the same field of bond k and of bond k + kBondTile
 constexpr long long kTileDoubles = sizeof(BondTile) / sizeof(double);
 constexpr int kStrengthField = kBondStateDoubles, kLeverField = kBondStateDoubles + 1;

@@ -71,7 +71,7 @@ class BondTiles {
   static void fields(Bond& b, double** f) {
     double* const at[kFields] = {&b.radius, &b.length, &b.cap_radius, &b.eps_n, &b.gam_s[0], &b.gam_s[1],
                                  &b.gam_s[2], &b.gam_t, &b.gam_b[0], &b.gam_b[1], &b.gam_b[2], &b.vp_n,
-                                 &b.vp_s, &b.vp_t, &b.vp_b, &b.inv_length, &b.strength_factor, &b.lever_i};
+                                 &b.inv_length, &b.strength_factor, &b.lever_i};
     for (int c = 0; c < kFields; ++c) f[c] = at[c];
   }
   std::vector<simd::BondTile> tiles_;

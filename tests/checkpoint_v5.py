@@ -1,0 +1,55 @@
+"""A checkpoint of the state version 5 (bond records with the three unused viscoplastic strains,
+before session 12) and what that build computed after it: the fixture of
+test_reliability.py::test_version_5_checkpoint_restores.
+
+    PYTHONPATH=<a build of 676fc17> python -S tests/checkpoint_v5.py
+
+wrote tests/data/checkpoint_v5.npz with the build of commit 676fc17 (checkpoint version 5): a
+bonded 27-grain cube squeezed by a plate with creep sped up by the time scale, 300 steps, the
+state saved, then 300 steps more and the grains' and bonds' state recorded.
+"""
+import os
+import sys
+
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import snowdem as sd  # noqa: E402
+
+from bonded import cube_packing  # noqa: E402
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+FIXTURE = os.path.join(HERE, "data", "checkpoint_v5.npz")
+STEPS = 300
+
+
+def build():
+    pos, radii, bonds = cube_packing(n_side=3)
+    sample = sd.Sample(pos, radii, bonds=bonds, bond_radii=np.full(len(bonds), 0.5 * radii.min()))
+    s = sd.System(sample, temperature_c=-5, dt=4e-7, time_scale=1e4)
+    zlo, zhi = (pos[:, 2] - radii).min(), (pos[:, 2] + radii).max()
+    s.add_plate((0, 0, zlo), (0, 0, 1), friction=0.2)
+    top = s.add_plate((0, 0, zhi), (0, 0, -1), friction=0.2)
+    s.set_wall_velocity(top, (0, 0, -0.5))
+    return s
+
+
+def record(s):
+    b = s.bond_arrays()
+    return {"positions": np.array(s.positions), "velocities": np.array(s.velocities),
+            "angular_velocities": np.array(s.angular_velocities), "normal_stress": np.array(b["normal_stress"]),
+            "shear_stress": np.array(b["shear_stress"]), "bending_stress": np.array(b["bending_stress"]),
+            "viscoplastic_normal_strain": np.array(b["viscoplastic_normal_strain"]), "radius": np.array(b["radius"])}
+
+
+def main():
+    s = build()
+    s.run(STEPS)
+    state = np.frombuffer(s.save_state(), dtype=np.uint8)
+    s.run(STEPS)
+    np.savez_compressed(FIXTURE, state=state, build=np.array(sd.__file__), **record(s))
+    print(f"wrote {FIXTURE} ({state.size} bytes of state) with {sd.__file__}")
+
+
+if __name__ == "__main__":
+    main()
