@@ -48,7 +48,7 @@ constexpr long long kTileDoubles = sizeof(BondTile) / sizeof(double);
 constexpr int kStrengthField = kBondStateDoubles, kLeverField = kBondStateDoubles + 1;
 
 struct BondKernelArgs {
-  BondTile* tiles = nullptr;
+  BondTile* tiles = nullptr;  // the bonds, ceil(nb / kBondTile) tiles (BondTiles::data())
   // grains, (n, 3) packed
   const double *pos = nullptr, *vel = nullptr, *angvel = nullptr;
   std::size_t n_grains = 0;
