@@ -434,7 +434,9 @@ template void System::bond_forces_<ContactLawKind::Ice>();
 
 void System::bond_stresses(std::size_t k, double& sigma_n, double& tau_s, double& tau_t,
                            double& sigma_b) const {
-  if (k >= bonds_.size()) throw std::out_of_range("bond index " + std::to_string(k) + " is not below the bond count " + std::to_string(bonds_.size()));
+  if (k >= bonds_.size())
+    throw std::out_of_range("bond index " + std::to_string(k) + " is not below the bond count " +
+                            std::to_string(bonds_.size()));
   const Bond b = bonds_.get(k);
   sigma_n = bond_law_.E * b.eps_n;
   tau_s = bond_law_.G * b.gam_s.norm();
