@@ -125,9 +125,10 @@ def test_laws_outside_the_vector_kernel_run_the_scalar_one(monkeypatch, options)
 def test_thread_ranges_that_do_not_start_on_a_tile(monkeypatch, kernel, threads):
     # The bonds are stored in tiles of 8 and the kernels take blocks from multiples of their
     # width; a thread's range need not start there, and with fewer bonds than threads a range is
-    # empty. Chains of 2 to 22 grains (1 to 21 bonds) stretched and creeping, every thread count
-    # against the scalar kernel, bit for bit: a lane that updated another thread's bond (or a bond
-    # twice) would change the relaxation (so it did, before empty ranges returned at once).
+    # empty. Chains of 2 to 22 grains (1 to 21 bonds) held stretched and creeping, the vector
+    # kernel against the scalar one at the same thread count, bit for bit: a lane that updated
+    # another thread's bond (or a bond twice) would change the relaxation (so it did, before empty
+    # ranges returned at once).
     for n_grains in (2, 3, 4, 10, 14, 22):
         states = {}
         for k in (kernel, "scalar"):
