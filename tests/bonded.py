@@ -59,3 +59,15 @@ def cube_packing(n_side=6, seed=3):
     keep = d < 1.05 * (radii[i] + radii[j])
     bonds = np.stack([i[keep], j[keep]], axis=1)
     return pos, radii, bonds
+
+
+def squeezed(pos, radii, bonds, speed, rb_ratio=0.5, friction=0.2, **system_options):
+    """A bonded packing between a floor and a top plate that moves down at `speed` (m/s), its bonds'
+    neck radii rb_ratio x the smallest grain radius: the System and the top plate."""
+    sample = sd.Sample(pos, radii, bonds=bonds, bond_radii=np.full(len(bonds), rb_ratio * radii.min()))
+    system = sd.System(sample, **system_options)
+    zlo, zhi = (pos[:, 2] - radii).min(), (pos[:, 2] + radii).max()
+    system.add_plate((0, 0, zlo), (0, 0, 1), friction=friction)
+    top = system.add_plate((0, 0, zhi), (0, 0, -1), friction=friction)
+    system.set_wall_velocity(top, (0, 0, -speed))
+    return system, top

@@ -16,7 +16,7 @@ import numpy as np
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import snowdem as sd  # noqa: E402
 
-from bonded import cube_packing  # noqa: E402
+from bonded import cube_packing, squeezed  # noqa: E402
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 FIXTURE = os.path.join(HERE, "data", "checkpoint_v5.npz")
@@ -24,14 +24,7 @@ STEPS = 300
 
 
 def build():
-    pos, radii, bonds = cube_packing(n_side=3)
-    sample = sd.Sample(pos, radii, bonds=bonds, bond_radii=np.full(len(bonds), 0.5 * radii.min()))
-    s = sd.System(sample, temperature_c=-5, dt=4e-7, time_scale=1e4)
-    zlo, zhi = (pos[:, 2] - radii).min(), (pos[:, 2] + radii).max()
-    s.add_plate((0, 0, zlo), (0, 0, 1), friction=0.2)
-    top = s.add_plate((0, 0, zhi), (0, 0, -1), friction=0.2)
-    s.set_wall_velocity(top, (0, 0, -0.5))
-    return s
+    return squeezed(*cube_packing(n_side=3), speed=0.5, temperature_c=-5, dt=4e-7, time_scale=1e4)[0]
 
 
 def record(s):
@@ -47,7 +40,7 @@ def main():
     s.run(STEPS)
     state = np.frombuffer(s.save_state(), dtype=np.uint8)
     s.run(STEPS)
-    np.savez_compressed(FIXTURE, state=state, build=np.array(sd.__file__), **record(s))
+    np.savez_compressed(FIXTURE, state=state, **record(s))
     print(f"wrote {FIXTURE} ({state.size} bytes of state) with {sd.__file__}")
 
 

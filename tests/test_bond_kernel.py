@@ -12,7 +12,7 @@ import pytest
 
 import snowdem as sd
 
-from bonded import CREEP_ONLY, bonded_chain, cube_packing as _packing
+from bonded import CREEP_ONLY, bonded_chain, cube_packing as _packing, squeezed
 
 KERNELS = ("sse2", "avx2", "avx512")
 
@@ -20,14 +20,8 @@ KERNELS = ("sse2", "avx2", "avx512")
 def _run(monkeypatch, kernel, threads=1, steps=600, **options):
     """A bonded cube squeezed by a fast plate; returns the kernel used and the final state."""
     monkeypatch.setenv("SNOWDEM_BOND_KERNEL", kernel)
-    pos, radii, bonds = _packing()
-    sample = sd.Sample(pos, radii, bonds=bonds, bond_radii=np.full(len(bonds), 0.5 * radii.min()))
-    system = sd.System(sample, contact_law=options.pop("contact_law", "ice"), temperature_c=-5, threads=threads,
-                       dt=4e-7, **options)
-    zlo, zhi = (pos[:, 2] - radii).min(), (pos[:, 2] + radii).max()
-    system.add_plate((0, 0, zlo), (0, 0, 1), friction=0.2)
-    top = system.add_plate((0, 0, zhi), (0, 0, -1), friction=0.2)
-    system.set_wall_velocity(top, (0, 0, -2.0))  # hard enough to break bonds within the run
+    # a plate speed hard enough to break bonds within the run
+    system, _ = squeezed(*_packing(), speed=2.0, temperature_c=-5, threads=threads, dt=4e-7, **options)
     system.run(steps)
     b = system.bond_arrays()
     e = system.energy()

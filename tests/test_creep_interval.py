@@ -16,7 +16,7 @@ import pytest
 
 import snowdem as sd
 
-from bonded import CREEP_ONLY, bonded_chain, cube_packing, held_pair, maxwell_stress as _maxwell
+from bonded import CREEP_ONLY, bonded_chain, cube_packing, held_pair, maxwell_stress as _maxwell, squeezed
 
 R = 2.5e-3
 RB = 0.5 * R
@@ -196,13 +196,8 @@ def _squeezed_cube_force(N, steps=3000):
     """The plate force every 40 steps on a bonded cube of 125 grains squeezed at 0.5 m/s (-5 C,
     fracture off, so that the stresses climb to where creep is strong: x up to 2.6e-3 per step),
     and the largest x of the end state."""
-    pos, radii, bonds = cube_packing(n_side=5)
-    sample = sd.Sample(pos, radii, bonds=bonds, bond_radii=np.full(len(bonds), 0.5 * radii.min()))
-    s = sd.System(sample, temperature_c=-5, threads=1, dt=4e-7, creep_interval=N, physics={"fracture": False})
-    zlo, zhi = (pos[:, 2] - radii).min(), (pos[:, 2] + radii).max()
-    s.add_plate((0, 0, zlo), (0, 0, 1), friction=0.2)
-    top = s.add_plate((0, 0, zhi), (0, 0, -1), friction=0.2)
-    s.set_wall_velocity(top, (0, 0, -0.5))
+    s, top = squeezed(*cube_packing(n_side=5), speed=0.5, temperature_c=-5, threads=1, dt=4e-7, creep_interval=N,
+                      physics={"fracture": False})
     force = []
     for _ in range(steps // 40):
         s.run(40)

@@ -13,7 +13,7 @@ import pytest
 
 import snowdem as sd
 
-from bonded import cube_packing
+from bonded import cube_packing, squeezed
 
 
 def _fcc(cells=4, r=2.5e-3):
@@ -34,13 +34,7 @@ WEAK = dict(tensile_strength=2e4, compressive_strength=2e5, time_scale=1e3)
 
 def _run(monkeypatch, mode, threads=1, steps=500, packing=_fcc, **options):
     monkeypatch.setenv("SNOWDEM_GATHER_SLOTS", mode)
-    pos, radii, bonds = packing()
-    sample = sd.Sample(pos, radii, bonds=bonds, bond_radii=np.full(len(bonds), 0.4 * radii.min()))
-    system = sd.System(sample, temperature_c=-5, threads=threads, dt=4e-7, **options)
-    zlo, zhi = (pos[:, 2] - radii).min(), (pos[:, 2] + radii).max()
-    system.add_plate((0, 0, zlo), (0, 0, 1), friction=0.2)
-    top = system.add_plate((0, 0, zhi), (0, 0, -1), friction=0.2)
-    system.set_wall_velocity(top, (0, 0, -2.0))
+    system, _ = squeezed(*packing(), speed=2.0, rb_ratio=0.4, temperature_c=-5, threads=threads, dt=4e-7, **options)
     system.run(steps)
     e = system.energy()
     state = {"positions": np.array(system.positions), "velocities": np.array(system.velocities),

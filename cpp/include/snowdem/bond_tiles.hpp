@@ -15,7 +15,6 @@ namespace snowdem {
 class BondTiles {
  public:
   std::size_t size() const { return n_; }
-  bool empty() const { return n_ == 0; }
   void reserve(std::size_t n) { tiles_.reserve((n + simd::kBondTile - 1) / simd::kBondTile); }
 
   Bond get(std::size_t k) const {
@@ -36,9 +35,8 @@ class BondTiles {
     t.pair[l][0] = b.i;
     t.pair[l][1] = b.j;
     t.intact[l][0] = b.intact;
-    Bond copy = b;
-    double* f[kFields];
-    fields(copy, f);
+    const double* f[kFields];
+    fields(b, f);
     for (int c = 0; c < kFields; ++c) t.field[c][l] = *f[c];
   }
   void push_back(const Bond& b) {
@@ -67,9 +65,10 @@ class BondTiles {
 
  private:
   static constexpr int kFields = simd::kBondStateDoubles + 2;
-  // a Bond's doubles in the order of BondTile::field
-  static void fields(Bond& b, double** f) {
-    double* const at[kFields] = {&b.radius, &b.length, &b.cap_radius, &b.eps_n, &b.gam_s[0], &b.gam_s[1],
+  // a Bond's doubles in the order of BondTile::field (B: Bond or const Bond, D: double or const double)
+  template <class B, class D>
+  static void fields(B& b, D** f) {
+    D* const at[kFields] = {&b.radius, &b.length, &b.cap_radius, &b.eps_n, &b.gam_s[0], &b.gam_s[1],
                                  &b.gam_s[2], &b.gam_t, &b.gam_b[0], &b.gam_b[1], &b.gam_b[2], &b.vp_n,
                                  &b.inv_length, &b.strength_factor, &b.lever_i};
     for (int c = 0; c < kFields; ++c) f[c] = at[c];
