@@ -243,6 +243,28 @@ def test_version_5_checkpoint_restores():
         assert np.array_equal(v, ref[k]), k
 
 
+_SAVE_A_SQUEEZED_CUBE = """
+import sys
+import bonded
+pos, radii, bonds = bonded.cube_packing(5)
+system, top = bonded.squeezed(pos, radii, bonds, 0.5, temperature_c=-10.0)
+system.run(300)
+sys.stdout.buffer.write(system.save_state())
+"""
+
+
+def test_two_saves_of_one_state_are_the_same_bytes():
+    # Checkpoints copy records byte for byte; padding bytes left unset (the contact history's last
+    # four) made two processes computing the same run write different files. Each save comes from
+    # its own process, so that no heap is shared between them.
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([os.path.dirname(__file__), os.environ.get("PYTHONPATH", "")]))
+    saves = [subprocess.run([sys.executable, "-c", _SAVE_A_SQUEEZED_CUBE], env=env, capture_output=True, check=True).stdout
+             for _ in range(2)]
+    assert len(saves[0]) > 10_000
+    differ = np.flatnonzero(np.frombuffer(saves[0], np.uint8) != np.frombuffer(saves[1], np.uint8))
+    assert differ.size == 0, f"{differ.size} bytes differ, the first at offset {differ[:8]}"
+
+
 def test_sweep_store_damage(tmp_path):
     with pytest.raises(FileNotFoundError, match="not a snowdem sweep store") as e:
         sd.load(str(tmp_path))

@@ -37,6 +37,7 @@ struct ContactHistory {
   double offset = 0.0;     // permanent overlap (m): a broken sintered neck touches at zero force
   double age = 0.0;        // physical time in contact (s)
   std::uint32_t flags = 0; // kTouching | kBonded
+  std::uint32_t unused = 0; // padding, zeroed (see ContactLawParams)
   static constexpr std::uint32_t kTouching = 1u;
   static constexpr std::uint32_t kBonded = 2u;  // the pair became a bond: contact kernel skips it
   static constexpr std::uint32_t kFormBond = 4u;  // long enough in contact to sinter a bond
@@ -55,8 +56,11 @@ struct Dissipation {
 };
 
 // Everything a contact kernel needs, resolved from materials and temperature before a run.
+// Padding is spelled out as zeroed members (here and in ContactHistory): checkpoints copy these
+// records byte for byte, and unset padding made two saves of one state differ.
 struct ContactLawParams {
   ContactLawKind kind = ContactLawKind::Hertz;
+  std::int32_t unused_after_kind = 0;
   // Hertz-Mindlin
   double E_star = 0.0;  // effective modulus (Pa)
   double G_star = 0.0;  // effective shear modulus (Pa)
@@ -68,6 +72,7 @@ struct ContactLawParams {
   double tangential_spring_ratio = 0; // k_t / k_l (0: eq. 9 as printed, purely viscous)
   double tangential_damping_ratio = 1;// c_t = 2 zeta sqrt(m* k_l)
   bool friction_from_ice_law = true;  // mu from eq. 5 (else the constant mu)
+  char unused_after_switch[7] = {};
   double mu_prefactor = 0.0;          // eq. 5 collapsed: mu = mu_prefactor * v^(-mu_exponent)
   double mu_exponent = 0.5;
   double restitution_vc = 0.4;        // eq. 6
