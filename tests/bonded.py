@@ -71,3 +71,19 @@ def squeezed(pos, radii, bonds, speed, rb_ratio=0.5, friction=0.2, **system_opti
     top = system.add_plate((0, 0, zhi), (0, 0, -1), friction=friction)
     system.set_wall_velocity(top, (0, 0, -speed))
     return system, top
+
+
+def squeezed_cube_force(creep_interval, steps=3000, threads=1, every=40):
+    """A bonded cube of 125 grains squeezed at 0.5 m/s (-5 C, fracture off, so that the stresses
+    climb to where creep is strong: x up to 2.6e-3 per step): the plate force every `every` steps,
+    the largest x per step of the end state, and the System."""
+    s, top = squeezed(*cube_packing(n_side=5), speed=0.5, temperature_c=-5, threads=threads, dt=4e-7,
+                      creep_interval=creep_interval, physics={"fracture": False})
+    force = []
+    for _ in range(steps // every):
+        s.run(every)
+        force.append(s.wall_force(top)[2])
+    sig = np.abs(s.bond_arrays()["normal_stress"])
+    sig = sig[sig > 0]
+    x = 2 * sd.ice.youngs_modulus(-5) * s.dt * sd.ice.neck_creep_rate(sig, -5) / sig
+    return np.array(force), x.max(), s

@@ -240,3 +240,11 @@ def test_creep_interval_beyond_its_accuracy_warns(sample):
     assert (suggested - 1) * x8 <= 1e-3 < suggested * x8
     with pytest.raises(ValueError, match="creep_interval = 8"):
         sd.compression_test(sample, creep_interval=8, strict=True, **kw)
+    # the interval chosen by the run stays within the limit in the same test, and says what it chose
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", sd.CreepIntervalWarning)
+        auto = sd.compression_test(sample, creep_interval="auto", **kw)
+    assert 0 < auto.settings["max_creep_split"] <= 1e-3 < eight.settings["max_creep_split"]
+    # x per step near the end approaches the target 5e-4 (the per-step run's largest is above 2.5e-4):
+    # at most two steps per update, against 16 at the cap
+    assert one.settings["max_creep_step"] > 2.5e-4 and auto.settings["final_creep_interval"] <= 2

@@ -16,7 +16,7 @@ import pytest
 
 import snowdem as sd
 
-from bonded import CREEP_ONLY, bonded_chain, cube_packing, held_pair, maxwell_stress as _maxwell, squeezed
+from bonded import CREEP_ONLY, bonded_chain, held_pair, maxwell_stress as _maxwell, squeezed_cube_force
 
 R = 2.5e-3
 RB = 0.5 * R
@@ -192,20 +192,9 @@ def test_interval_needs_the_exact_update(integrator):
     bonded_chain(2, creep_interval=1, creep_integrator=integrator)  # every step: any integrator
 
 
-def _squeezed_cube_force(N, steps=3000):
-    """The plate force every 40 steps on a bonded cube of 125 grains squeezed at 0.5 m/s (-5 C,
-    fracture off, so that the stresses climb to where creep is strong: x up to 2.6e-3 per step),
-    and the largest x of the end state."""
-    s, top = squeezed(*cube_packing(n_side=5), speed=0.5, temperature_c=-5, threads=1, dt=4e-7, creep_interval=N,
-                      physics={"fracture": False})
-    force = []
-    for _ in range(steps // 40):
-        s.run(40)
-        force.append(s.wall_force(top)[2])
-    sig = np.abs(s.bond_arrays()["normal_stress"])
-    sig = sig[sig > 0]
-    x = 2 * sd.ice.youngs_modulus(-5) * s.dt * sd.ice.neck_creep_rate(sig, -5) / sig
-    return np.array(force), x.max()
+def _squeezed_cube_force(N):
+    force, x_max, _ = squeezed_cube_force(N)
+    return force, x_max
 
 
 def test_plate_force_of_a_squeezed_bonded_cube_converges_at_first_order():

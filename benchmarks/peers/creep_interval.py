@@ -1,7 +1,7 @@
 """Speed and accuracy of multi-rate creep (System option creep_interval) on the bonded peer scene.
 
     python benchmarks/peers/creep_interval.py [--sizes 5000 20000] [--threads 1 2]
-                                              [--intervals 1 2 4 8 16] [--chunks 15] [--chunk-steps 200]
+                                              [--intervals 1 2 4 8 16 auto] [--chunks 15] [--chunk-steps 200]
 
 One process per (grains, threads), OMP_NUM_THREADS set: a System per interval, all built from the same scene, are
 stepped in turn chunk by chunk (chunk-steps steps each, after a warm-up), so that every interval
@@ -9,7 +9,9 @@ sees the same minutes of a noisy shared machine; the speed ratio to creep_interv
 chunk by chunk and its median reported. At the end each System's bond stresses, spins and
 positions are compared with the per-step one's (largest difference over the largest value), next
 to the same figure for a run whose time step differs by 1e-13 (the scene's sensitivity to
-round-off). Writes benchmarks/results/creep_interval.json. Measures only; asserts nothing.
+round-off), with the largest (N - 1) x per step the engine measured (System.max_creep_split)
+and, for 'auto' (the run chooses N), the interval it ended on. Writes
+benchmarks/results/creep_interval.json. Measures only; asserts nothing.
 """
 import argparse
 import json
@@ -36,6 +38,10 @@ def _state(system):
 
 def _difference(a, b):
     return {k: float(np.max(np.abs(a[k] - b[k])) / max(np.max(np.abs(b[k])), 1e-300)) for k in b}
+
+
+def _interval(text):
+    return text if text == "auto" else int(text)
 
 
 def measure(n, threads, intervals, chunks, chunk_steps, warmup):
@@ -67,10 +73,13 @@ def measure(n, threads, intervals, chunks, chunk_steps, warmup):
         out["intervals"][N] = {"particle_steps_per_s": rate, "speedup_median": statistics.median(ratios),
                                "speedup_min": min(ratios), "speedup_max": max(ratios),
                                "kernel": systems[N].bond_kernel,
+                               "max_creep_split": systems[N].max_creep_split,
+                               "final_creep_interval": systems[N].creep_interval,
                                "difference_to_interval_1": _difference(_state(systems[N]), ref)}
-        print(f"n={n} thr={threads} creep_interval={N:3d}: {rate:.3e} particle-steps/s, x{statistics.median(ratios):.3f} "
+        print(f"n={n} thr={threads} creep_interval={N!s:>4}: {rate:.3e} particle-steps/s, x{statistics.median(ratios):.3f} "
               f"({min(ratios):.2f}-{max(ratios):.2f}) vs 1; normal stress differs by "
-              f"{out['intervals'][N]['difference_to_interval_1']['normal_stress']:.1e} of the largest", flush=True)
+              f"{out['intervals'][N]['difference_to_interval_1']['normal_stress']:.1e} of the largest; (N - 1) x "
+              f"{systems[N].max_creep_split:.2e}, ended at N = {systems[N].creep_interval}", flush=True)
     print(f"  round-off sensitivity (dt x (1 + 1e-13)): normal stress {out['round_off_sensitivity']['normal_stress']:.1e}")
     return out
 
@@ -79,7 +88,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--sizes", type=int, nargs="+", default=[5000, 20000])
     ap.add_argument("--threads", type=int, nargs="+", default=[1, 2])
-    ap.add_argument("--intervals", type=int, nargs="+", default=[1, 2, 4, 8, 16])
+    ap.add_argument("--intervals", type=_interval, nargs="+", default=[1, 2, 4, 8, 16, "auto"])
     ap.add_argument("--chunks", type=int, default=15)
     ap.add_argument("--chunk-steps", type=int, default=200)
     ap.add_argument("--warmup", type=int, default=200)
@@ -105,7 +114,7 @@ def main():
             print("\n".join(out[:-1]), flush=True)
             results.append(json.loads(out[-1]))
     doc = {"benchmark": "creep_interval", "written": time.strftime("%Y-%m-%dT%H:%M:%S"),
-           "cpus": os.cpu_count(), "scene": "bonded peer scene (benchmarks/peers/README.md), Hertz contacts, -10 C, dt 4e-7 s",
+           "cpu": common.cpu_model(), "cpus": os.cpu_count(), "scene": "bonded peer scene (benchmarks/peers/README.md), Hertz contacts, -10 C, dt 4e-7 s",
            "results": results}
     with open(args.out, "w") as f:
         json.dump(doc, f, indent=1)

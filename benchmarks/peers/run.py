@@ -1,7 +1,7 @@
 """Side-by-side speed of snowdem, LAMMPS, LIGGGHTS and YADE on the same scene.
 
     python benchmarks/peers/run.py [--sizes 5000 20000] [--threads 1 2] [--repeats 3]
-                                   [--codes snowdem lammps liggghts yade [snowdem-ice] [snowdem-creep8]]
+                                   [--codes snowdem lammps liggghts yade [snowdem-ice] [snowdem-creep8] [snowdem-auto]]
                                    [--scenes unbonded bonded] [--no-install] [--quick]
 
 Installs the peers from Debian if missing (apt-get install lammps liggghts yade; root needed),
@@ -33,9 +33,12 @@ import common  # noqa: E402
 import lammps_scene  # noqa: E402
 
 RESULTS = os.path.join(os.path.dirname(HERE), "results")
-# snowdem-creep8: the bonded scene with multi-rate creep (creep_interval 8, docs/numerics.md)
-ALL_CODES = ["snowdem", "snowdem-ice", "snowdem-creep8", "lammps", "liggghts", "yade"]
-CREEP_INTERVAL = {"snowdem-creep8": 8}
+# snowdem-creep8 / snowdem-auto: the bonded scene with multi-rate creep, creep_interval 8 or the
+# interval the run chooses within the accuracy limit ('auto'; docs/numerics.md)
+ALL_CODES = ["snowdem", "snowdem-ice", "snowdem-creep8", "snowdem-auto", "lammps", "liggghts", "yade"]
+CREEP_INTERVAL = {"snowdem-creep8": 8, "snowdem-auto": "auto"}
+# the multi-rate variants, each with its own ratio column against the peers
+MULTI_RATE = {"snowdem-creep8": "creep8", "snowdem-auto": "auto"}
 DEFAULT_CODES = ["snowdem", "lammps", "liggghts", "yade"]
 PEERS = {"lammps": "lmp", "liggghts": "liggghts", "yade": "yade"}
 
@@ -69,7 +72,7 @@ def versions(avail, cwd):
     import snowdem as sd
 
     v = {"snowdem": {"version": sd.__version__, "build": sd.build_info}}
-    v["snowdem-ice"] = v["snowdem-creep8"] = v["snowdem"]
+    v["snowdem-ice"] = v["snowdem-creep8"] = v["snowdem-auto"] = v["snowdem"]
     if avail.get("lammps"):
         head = subprocess.run(["lmp", "-h"], capture_output=True, text=True, timeout=60, cwd=cwd).stdout
         m = re.search(r"LAMMPS \((.*?)\)", head) or re.search(r"Simulator - (.*)", head)
@@ -183,7 +186,8 @@ def measure(code, sc, bonded, threads, rep, args, workdir):
                 r = json.load(f)
             rec.update(loop_seconds=r["loop_seconds"], steps=r["steps"], kinetic_energy=r["kinetic_energy"],
                        setup_seconds=r["setup_seconds"], contact_law=r["contact_law"],
-                       creep_interval=r["creep_interval"],
+                       creep_interval=r["creep_interval"], final_creep_interval=r.get("final_creep_interval"),
+                       max_creep_split=r.get("max_creep_split"),
                        bonds_intact=r["bonds_intact"] if bonded else None,
                        critical_timestep=r["critical_timestep"], critical_mode=r["critical_mode"],
                        engine_memory_bytes=r["memory_bytes_reported"])
@@ -285,10 +289,14 @@ def summarize(rows, reference="snowdem"):
         if ratios and code != reference:
             s["ratio_snowdem_over_code_median"] = float(np.median(ratios))
             s["ratio_min"], s["ratio_max"] = float(min(ratios)), float(max(ratios))
-        ratios8 = _per_repeat_ratios(rows, ok, (bonded, n, th), "snowdem-creep8")
-        if ratios8 and not code.startswith("snowdem"):
-            s["ratio_creep8_over_code_median"] = float(np.median(ratios8))
-            s["ratio_creep8_min"], s["ratio_creep8_max"] = float(min(ratios8)), float(max(ratios8))
+        for variant, short in MULTI_RATE.items():
+            rv = _per_repeat_ratios(rows, ok, (bonded, n, th), variant)
+            if rv and not code.startswith("snowdem"):
+                s[f"ratio_{short}_over_code_median"] = float(np.median(rv))
+                s[f"ratio_{short}_min"], s[f"ratio_{short}_max"] = float(min(rv)), float(max(rv))
+        if code == "snowdem-auto":
+            s["final_creep_interval"] = [r.get("final_creep_interval") for r in ok]
+            s["max_creep_split"] = max((r.get("max_creep_split") or 0.0) for r in ok)
         out.append(s)
     # memory per grain from the difference between the two sizes (removes the runtime's baseline)
     sizes = sorted({s["grains"] for s in out})
@@ -309,7 +317,8 @@ def _fmt(x, f="{:.2e}"):
 
 
 def markdown(summary, meta, skipped):
-    creep8 = any("ratio_creep8_over_code_median" in s for s in summary)
+    variants = [(v, short) for v, short in MULTI_RATE.items()
+                if any(f"ratio_{short}_over_code_median" in s for s in summary)]
     L = ["# Peer comparison: snowdem, LAMMPS, LIGGGHTS, YADE on the same scene", "",
          f"Written by `python benchmarks/peers/run.py` on {meta['time']} ({meta['cpus']} cpus, "
          f"{meta['machine']}, {meta.get('cpu', 'CPU not recorded')}; 1-min load average {meta['load_average_at_start'][0]:.1f} at start, "
@@ -326,8 +335,8 @@ def markdown(summary, meta, skipped):
          "including each code's runtime; B/grain: the RSS difference between the two sizes per extra grain.", "",
          "| scene | grains | thr | code | particle-steps/s | (min-max) | snowdem / code | RSS MB | B/grain | "
          "KE end (J) | contacts/grain | bonds intact | max overlap / r |"
-         + (" snowdem-creep8 / code |" if creep8 else ""),
-         "|---|---|---|---|---|---|---|---|---|---|---|---|---|" + ("---|" if creep8 else "")]
+         + "".join(f" {v} / code |" for v, _ in variants),
+         "|---|---|---|---|---|---|---|---|---|---|---|---|---|" + "---|" * len(variants)]
     for s in summary:
         if "error" in s:
             L.append(f"| {s['scene']} | {s['grains']} | {s['threads']} | {s['code']} | failed | | | | | | | | |")
@@ -339,9 +348,15 @@ def markdown(summary, meta, skipped):
                  f"{s['peak_rss_mb']:.0f} | {_fmt(s.get('marginal_bytes_per_grain'), '{:.0f}')} | "
                  f"{_fmt(s.get('kinetic_energy_end'))} | {_fmt(s.get('touching_unbonded_pairs_per_grain'), '{:.2f}')} | "
                  f"{_fmt(s.get('bonds_intact'), '{:.0f}')} | {_fmt(s.get('max_overlap_over_mean_radius'))} |"
-                 + ((" - |" if "ratio_creep8_over_code_median" not in s else
-                     f" {s['ratio_creep8_over_code_median']:.2f} ({s['ratio_creep8_min']:.2f}-{s['ratio_creep8_max']:.2f}) |")
-                    if creep8 else ""))
+                 + "".join(" - |" if f"ratio_{k}_over_code_median" not in s else
+                           f" {s[f'ratio_{k}_over_code_median']:.2f} ({s[f'ratio_{k}_min']:.2f}-{s[f'ratio_{k}_max']:.2f}) |"
+                           for _, k in variants))
+    autos = [s for s in summary if s.get("code") == "snowdem-auto" and "final_creep_interval" in s]
+    if autos:
+        L += ["", "snowdem-auto (creep_interval='auto'): the interval each run ended on and the largest (N - 1) x "
+              "per step of its creep updates (the accuracy limit is 1e-3, docs/numerics.md): "
+              + "; ".join(f"{s['grains']} grains, {s['threads']} thr: N = {s['final_creep_interval']}, "
+                          f"(N - 1) x <= {s['max_creep_split']:.2e}" for s in autos) + "."]
     if skipped:
         L += ["", "Not run:", ""] + [f"- {k}: {v}" for k, v in skipped.items()]
     L += ["", "Versions:", ""]
@@ -358,7 +373,8 @@ def main():
     ap.add_argument("--threads", type=int, nargs="+", default=[1, 2])
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--codes", nargs="+", default=DEFAULT_CODES, choices=ALL_CODES,
-                    help="optional: snowdem-ice (snowdem with its ice contact law), snowdem-creep8 (bonded "
+                    help="optional: snowdem-ice (snowdem with its ice contact law), snowdem-auto (bonded scene "
+                         "with the creep interval the run chooses, creep_interval='auto'), snowdem-creep8 (bonded "
                          "scene with multi-rate creep, creep_interval 8)")
     ap.add_argument("--scenes", nargs="+", default=["unbonded", "bonded"], choices=["unbonded", "bonded"])
     ap.add_argument("--steps", type=int, default=1000, help="timed steps (snowdem, LAMMPS, LIGGGHTS)")

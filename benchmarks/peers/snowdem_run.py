@@ -17,8 +17,8 @@ import snowdem as sd
 
 
 def build(sc, bonded, threads, contact_law="hertz", creep_interval=1):
-    """The peer scene as a snowdem System (Hertz law by default, or the ice law; creep_interval > 1:
-    multi-rate creep, docs/numerics.md)."""
+    """The peer scene as a snowdem System (Hertz law by default, or the ice law; creep_interval > 1
+    or 'auto': multi-rate creep, docs/numerics.md)."""
     pos, radii, bonds, r0 = common.load_packing(sc)
     if bonded:
         sample = sd.Sample(pos, radii, bonds=bonds, bond_radii=np.full(len(bonds), common.BOND_RADIUS))
@@ -70,6 +70,8 @@ def main(cfg_path):
     e = system.energy()
     res = {"loop_seconds": loop, "steps": cfg["steps"], "setup_seconds": setup_s,
            "creep_interval": cfg.get("creep_interval", 1),
+           "final_creep_interval": int(system.creep_interval),  # the run's own choice with 'auto'
+           "max_creep_split": float(system.max_creep_split) if hasattr(system, "max_creep_split") else None,
            "dt": system.dt, "critical_timestep": system.critical_timestep(),
            "critical_mode": system.critical_mode,
            "kinetic_energy": e["kinetic_translational"] + e["kinetic_rotational"],

@@ -234,6 +234,8 @@ PYBIND11_MODULE(_core, m) {
   m.attr("build_info") = SNOWDEM_BUILD_INFO;
   m.attr("compiler_flags") = SNOWDEM_COMPILER_FLAGS;
   m.attr("build_git_revision") = SNOWDEM_GIT_REVISION;
+  m.attr("creep_split_limit") = kCreepSplitLimit;            // multi-rate creep's accuracy limit on (N - 1) x
+  m.attr("auto_creep_split_target") = kAutoCreepSplitTarget;  // what creep_interval='auto' aims at
   m.def("max_threads", &max_threads, "OpenMP threads a System with threads=0 uses (1 without OpenMP)");
 #ifdef _OPENMP
   m.attr("openmp") = true;
@@ -366,6 +368,7 @@ PYBIND11_MODULE(_core, m) {
   field(system_config, "restitution_reference_velocity", &SystemConfig::restitution_reference_velocity, "");
   field(system_config, "creep_integrator", &SystemConfig::creep_integrator, "");
   field(system_config, "creep_interval", &SystemConfig::creep_interval, "");
+  field(system_config, "creep_interval_auto", &SystemConfig::creep_interval_auto, "");
   field(system_config, "tensile_strength", &SystemConfig::tensile_strength, "");
   field(system_config, "compressive_strength", &SystemConfig::compressive_strength, "");
   field(system_config, "max_bond_radius_ratio", &SystemConfig::max_bond_radius_ratio, "");
@@ -430,6 +433,14 @@ PYBIND11_MODULE(_core, m) {
                              "reset_max_creep_step() (NaN unless the creep law is the exact n = 3 power law); "
                              "multi-rate creep is accurate while (creep_interval - 1) x / creep_interval stays below "
                              "1e-3 (docs/numerics.md)")
+      .def_property_readonly("max_creep_split", &System::max_creep_split,
+                             "Largest (n - 1) x / n of any creep update, n the steps it spanned, since construction or "
+                             "reset_max_creep_step(): (N - 1) x per step, which multi-rate creep keeps below "
+                             "creep_split_limit (stresses within 0.2 times it of the per-step update's; 0 with creep "
+                             "every step; NaN unless the creep law is the exact n = 3 power law)")
+      .def_property_readonly("creep_interval", &System::current_creep_interval,
+                             "Steps the next creep update spans: the configured creep_interval, or the one the run "
+                             "chose with creep_interval='auto'")
       .def("reset_max_creep_step", &System::reset_max_creep_step)
       .def("memory_bytes", &System::memory_bytes, "Bytes held by the state and interaction lists")
       .def_property_readonly("time", &System::time)

@@ -138,6 +138,26 @@ double System::max_creep_step() const {
   return exact_cubic_creep(bond_law_.ice, bond_law_.integrator) ? creep_x_max_ : std::numeric_limits<double>::quiet_NaN();
 }
 
+double System::max_creep_split() const {
+  return exact_cubic_creep(bond_law_.ice, bond_law_.integrator) ? creep_split_max_ : std::numeric_limits<double>::quiet_NaN();
+}
+
+namespace {
+
+// The automatic creep interval (SystemConfig::creep_interval_auto) after an update that spanned
+// t_update of physical time with largest creep step x_update: x per step scales with the time a
+// step spans (dt_step now), and the next interval keeps (N - 1) x per step within
+// kAutoCreepSplitTarget. It at most doubles from one update to the next, so a run starts at
+// N = 1 and the interval follows the loads up gradually; it drops at once when they rise.
+long next_creep_interval(double x_update, double t_update, double dt_step, long n_last, long n_max) {
+  double n = static_cast<double>(std::min(n_max, 2 * n_last));
+  const double x_step = t_update > 0.0 ? x_update * (dt_step / t_update) : 0.0;
+  if (x_step > 0.0) n = std::min(n, 1.0 + kAutoCreepSplitTarget / x_step);
+  return std::max(1L, static_cast<long>(n));
+}
+
+}  // namespace
+
 const char* System::bond_kernel() const { return active_bond_kernel_() ? bond_kernel_name_ : "scalar"; }
 
 template <ContactLawKind L>
@@ -151,17 +171,24 @@ void System::bond_forces_() {
   // over the physical time gathered since the last one. A force evaluation without a step
   // (dt = 0) gathers nothing and leaves the creep alone, and so does a step with creep switched
   // off (set_physics): only time with creep on is relaxed.
+  // A fixed N updates in the steps that are multiples of N; the automatic interval counts the
+  // steps gathered since its last update.
+  const bool auto_interval = cfg_.creep_interval_auto;
   const long N = cfg_.creep_interval;
   bool creep_now = true;
   double dtp_creep = dtp;
-  if (N > 1) {
+  long steps_in_update = 1;
+  if (N > 1 || auto_interval) {
     creep_now = false;
     if (dt > 0.0 && p.creep) {
       creep_pending_ += dtp;
-      if ((step_ + 1) % N == 0) {
+      ++creep_steps_pending_;
+      if (auto_interval ? creep_steps_pending_ >= creep_interval_now_ : (step_ + 1) % N == 0) {
         creep_now = true;
         dtp_creep = creep_pending_;
+        steps_in_update = creep_steps_pending_;
         creep_pending_ = 0.0;
+        creep_steps_pending_ = 0;
       }
     }
   }
@@ -413,7 +440,9 @@ void System::bond_forces_() {
     tl[thread_id()] = acc;
   }
   long healed = 0;
+  double x_update = 0.0;  // the largest creep step of this update (a maximum: the same for any thread count)
   for (const BondAcc& a : tl) {
+    x_update = std::max(x_update, a.x_max);
     healed += a.healed;
     ledger_.creep += a.creep;
     ledger_.contact_damping += a.damping;
@@ -421,7 +450,12 @@ void System::bond_forces_() {
     ledger_.friction += a.contact.friction;
     ledger_.plastic += a.contact.plastic;
     ledger_.contact_damping += a.contact.damping;
-    if (a.x_max > creep_x_max_) creep_x_max_ = a.x_max;
+  }
+  if (p.creep && creep_now && dt > 0.0) {
+    creep_x_max_ = std::max(creep_x_max_, x_update);
+    creep_split_max_ = std::max(creep_split_max_, x_update * static_cast<double>(steps_in_update - 1) /
+                                                      static_cast<double>(steps_in_update));
+    if (auto_interval) creep_interval_now_ = next_creep_interval(x_update, dtp_creep, dtp, creep_interval_now_, N);
   }
   if (healed > 0) {
     bonds_healed_ += healed;

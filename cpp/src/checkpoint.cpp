@@ -20,9 +20,10 @@ constexpr std::uint64_t kMagic = 0x534E4F5744454D31ULL;  // "SNOWDEM1"
 // 2: a checksum closes the state; 3: bonds split into Bond and BondHistory; 4: Bond keeps
 // 1 / length and the lever of grain i instead of a running age; 5: the creep time pending
 // (multi-rate creep) and the largest creep step so far; 6: Bond without the viscoplastic shear,
-// torsion and bending strains (nothing read them)
-constexpr std::uint32_t kStateVersion = 6;
-// Versions 4 (before multi-rate creep: no creep time pending) and 5 are read too.
+// torsion and bending strains (nothing read them); 7: the largest (N - 1) x of multi-rate creep,
+// the steps gathered since the last creep update and the automatic interval
+constexpr std::uint32_t kStateVersion = 7;
+// Versions 4 (before multi-rate creep: no creep time pending), 5 and 6 are read too.
 constexpr std::uint32_t kOldestStateVersion = 4;
 
 // Bond as versions 4 and 5 stored it: with the three unused viscoplastic strains after vp_n.
@@ -127,6 +128,7 @@ std::string System::save_state() const {
   w.pod(bond_law_.pressure_melting); w.pod(bond_law_.rotation); w.pod(bond_law_.aging);
   w.pod(bond_law_.heal); w.pod(bond_law_.inv_time_scale); w.pod(bonds_healed_);
   w.pod(creep_pending_); w.pod(creep_x_max_);
+  w.pod(creep_split_max_); w.pod(creep_steps_pending_); w.pod(creep_interval_now_);
   w.pod(fnv1a(w.out.data(), w.out.size()));
   return w.out;
 }
@@ -216,6 +218,16 @@ void System::load_state_(const std::string& full) {
     r.pod(creep_pending_);
     r.pod(creep_x_max_);
   }
+  const long N = cfg_.creep_interval;
+  if (version >= 7) {
+    r.pod(creep_split_max_); r.pod(creep_steps_pending_); r.pod(creep_interval_now_);
+  } else {
+    // before version 7 only a fixed interval existed: its updates fall on the multiples of N and
+    // each spanned N steps (an automatic interval starts again from 1)
+    creep_split_max_ = creep_x_max_ * static_cast<double>(N - 1) / static_cast<double>(N);
+    creep_steps_pending_ = creep_pending_ > 0.0 ? step_ % N : 0;
+    creep_interval_now_ = 1;
+  }
   if (r.at != data.size()) throw std::invalid_argument("checkpoint data has trailing bytes: damaged");
   // structure: every array the size of the grains, every index in range (a damaged state must
   // not send the force loops out of bounds)
@@ -243,6 +255,9 @@ void System::load_state_(const std::string& full) {
         "time step or time scale");
   check(std::isfinite(creep_pending_) && creep_pending_ >= 0.0, "creep time pending");
   check(std::isfinite(creep_x_max_) && creep_x_max_ >= 0.0, "largest creep step");
+  check(std::isfinite(creep_split_max_) && creep_split_max_ >= 0.0, "largest creep split");
+  check(creep_steps_pending_ >= 0 && creep_steps_pending_ <= kMaxCreepInterval, "creep steps pending");
+  check(creep_interval_now_ >= 1 && creep_interval_now_ <= N, "automatic creep interval");
   st_ = std::move(st);
   nl_ = std::move(nl);
   bonds_ = BondTiles::from_vector(bonds);

@@ -118,6 +118,14 @@ System::System(const Sample& sample, const SystemConfig& config) : cfg_(config) 
                                 "' is not known: choose 'exact', 'implicit' or 'explicit'");
   require(c.creep_interval >= 1 && c.creep_interval <= kMaxCreepInterval, "creep_interval", double(c.creep_interval),
           "it must lie in [1, " + std::to_string(kMaxCreepInterval) + "] steps (1 = creep every step)");
+  // the automatic interval is steered by the creep step x, which only the exact n = 3 update forms
+  if (c.creep_interval_auto && (c.creep_integrator != "exact" || c.ice.creep_law != CreepLaw::Power ||
+                                c.ice.creep_exponent != 3.0))
+    throw std::invalid_argument("creep_interval = 'auto' needs creep_integrator = 'exact' and the power creep law "
+                                "with n = 3 (got '" + c.creep_integrator + "', " +
+                                (c.ice.creep_law == CreepLaw::Power ? "power law" : "sinh law") + ", n = " +
+                                std::to_string(c.ice.creep_exponent) +
+                                "): it chooses the interval from the creep step of that update");
   if (c.creep_interval > 1 && (c.creep_integrator != "exact" || c.ice.creep_law != CreepLaw::Power))
     throw std::invalid_argument("creep_interval = " + std::to_string(c.creep_interval) +
                                 " needs creep_integrator = 'exact' and the power creep law (got '" + c.creep_integrator +

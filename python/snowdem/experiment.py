@@ -359,11 +359,13 @@ def compression_test(sample, mode="unconfined", strain_rate=4e-3, temperature_c=
     settings["steps"] = int(system.step_count)
     settings["final_dt"] = system.dt
     settings["max_creep_step"] = float(system.max_creep_step)  # of the creep updates; NaN unless exact n = 3 creep
+    settings["max_creep_split"] = float(system.max_creep_split)  # largest (N - 1) x per step of the updates
+    settings["final_creep_interval"] = int(system.creep_interval)  # the run's own choice with creep_interval='auto'
     result = CompressionResult(series={k: np.asarray(v) for k, v in series.items()}, settings=settings,
                                peak_stress=float(peak[0]), peak_strain=float(peak[1]), snapshots=snapshots,
                                wall_time=wall)
     _check_validity(result, scaling, strict)
-    _check_creep_interval(result, int(options.get("creep_interval", 1)), strict)
+    _check_creep_interval(result, options.get("creep_interval", 1), strict)
     return result
 
 
@@ -373,14 +375,22 @@ def _check_creep_interval(result, interval, strict):
 
     from .timescale import CREEP_INTERVAL_LIMIT, CreepIntervalWarning
 
-    # the updates span creep_interval steps: x per step is the update's over the interval
-    x = result.settings["max_creep_step"] / max(interval, 1)
-    if interval <= 1 or not (x * (interval - 1) > CREEP_INTERVAL_LIMIT):
+    # (N - 1) x per step of the worst creep update, as the engine measured it
+    split = result.settings["max_creep_split"]
+    if not (split > CREEP_INTERVAL_LIMIT):
         return
-    msg = (f"creep_interval = {interval} ran with creep steps up to x = {x:.3g} per step (x = 2 M C dt s^2 of a "
-           f"bond component): (creep_interval - 1) x = {(interval - 1) * x:.3g} is above {CREEP_INTERVAL_LIMIT:g}, so "
-           f"stresses may be off by up to 0.2 (creep_interval - 1) x = {0.2 * (interval - 1) * x:.2g} of the largest; "
-           f"use creep_interval <= {max(1, int(1 + CREEP_INTERVAL_LIMIT / x))} (docs/numerics.md, 'Multi-rate creep')")
+    bound = f"stresses may be off by up to 0.2 (N - 1) x = {0.2 * split:.2g} of the largest"
+    if interval == "auto":
+        msg = (f"creep_interval = 'auto' ran with (N - 1) x up to {split:.3g} (x = 2 M C dt s^2 of a bond component, "
+               f"per step), above {CREEP_INTERVAL_LIMIT:g}: the loads rose faster within one interval than it "
+               f"followed, so {bound}; use creep_interval = 1 (docs/numerics.md, 'Multi-rate creep')")
+    else:
+        interval = int(interval)
+        x = split / (interval - 1)
+        msg = (f"creep_interval = {interval} ran with creep steps up to x = {x:.3g} per step (x = 2 M C dt s^2 of a "
+               f"bond component): (creep_interval - 1) x = {split:.3g} is above {CREEP_INTERVAL_LIMIT:g}, so "
+               f"{bound}; use creep_interval <= {max(1, int(1 + CREEP_INTERVAL_LIMIT / x))} (docs/numerics.md, "
+               f"'Multi-rate creep')")
     if strict:
         raise ValueError(msg)
     warnings.warn(msg, CreepIntervalWarning, stacklevel=3)

@@ -32,7 +32,7 @@ SYSTEM_OPTIONS = {
     "ice_friction_law": "ice law: friction from eq. 5 (True) or the constant `friction`",
     "restitution_reference_velocity": "impact speed (m/s) used for the ice-law stability limit",
     "creep_integrator": "'exact' (default), 'implicit' or 'explicit' (paper eq. 12, for comparison)",
-    "creep_interval": "multi-rate creep: update the bonds' creep (with its pressure melting and neck growth) every N steps over the time since the last update, N in [1, 1000] (default 1 = every step; docs/numerics.md)",
+    "creep_interval": "multi-rate creep: update the bonds' creep (with its pressure melting and neck growth) every N steps over the time since the last update, N in [1, 1000] (default 1 = every step), or 'auto': the run chooses N (up to AUTO_CREEP_INTERVAL_MAX) to keep (N - 1) x within half of creep_split_limit (docs/numerics.md)",
     "tensile_strength": "bond tensile strength (Pa)",
     "compressive_strength": "bond compressive strength (Pa)",
     "max_bond_radius_ratio": "cap of the neck radius relative to the smaller grain (0, 1]",
@@ -135,6 +135,13 @@ class System(_core.System):
             cfg.ice = ice
         cfg.threads = check_int(threads, "threads", 0, MAX_THREADS)
         for k, v in options.items():
+            if k == "creep_interval" and isinstance(v, str):
+                if v != "auto":
+                    raise ValueError(f"creep_interval = {v!r} is not allowed: it must be a whole number of steps in "
+                                     f"[1, 1000] or 'auto'")
+                cfg.creep_interval_auto = True  # the run chooses N, up to AUTO_CREEP_INTERVAL_MAX
+                cfg.creep_interval = AUTO_CREEP_INTERVAL_MAX
+                continue
             setattr(cfg, k, v)  # the setters name the option in a type error
         # refuse a sample too large for this machine before the engine allocates it
         check_memory(system_bytes(sample.n_grains, sample.n_bonds),
@@ -247,6 +254,10 @@ class System(_core.System):
 
 #: most OpenMP threads a System may ask for
 MAX_THREADS = 256
+
+#: the longest interval creep_interval='auto' chooses: the bonded step's gain from fewer creep
+#: updates levels off by N = 8-16 (benchmarks/README.md), while the error bound grows with N - 1
+AUTO_CREEP_INTERVAL_MAX = 16
 
 
 def wall_material(friction=0.2, youngs_modulus=0.0, poisson_ratio=0.3, restitution=1.0):

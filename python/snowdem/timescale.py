@@ -39,6 +39,9 @@ CREEP_NEGLIGIBLE = 1e-3
 #: the largest per-step one (measured splitting error, tests/test_creep_interval.py), 15-30 times
 #: below the yield bias the automatic time scaling accepts (AUTO_INERTIAL_NUMBER above; docs/numerics.md)
 CREEP_INTERVAL_LIMIT = 1e-3
+#: creep_interval='auto' chooses N to keep (N - 1) x within this (half the limit: loads may rise
+#: within one interval); the engine's constant, repeated here next to the limit it halves
+AUTO_CREEP_SPLIT_TARGET = 0.5 * CREEP_INTERVAL_LIMIT
 
 
 class TimeScalingWarning(UserWarning):

@@ -41,6 +41,12 @@ constexpr int kMaxThreads = 256;
 // Largest creep_interval: a bound chosen far above any useful N (the gain levels off by N = 8-16,
 // benchmarks/README.md); the accuracy limit itself is checked at run time (max_creep_step).
 constexpr long kMaxCreepInterval = 1000;
+// Multi-rate creep is judged accurate while (N - 1) x per step stays below this (the stresses then
+// lie within 0.2 (N - 1) x = 2e-4 of the largest per-step one: docs/numerics.md, "Multi-rate
+// creep"; Python: timescale.CREEP_INTERVAL_LIMIT). The automatic interval aims at half of it, so
+// that loads rising within one interval stay inside.
+constexpr double kCreepSplitLimit = 1e-3;
+constexpr double kAutoCreepSplitTarget = 0.5 * kCreepSplitLimit;
 // Largest time scale S: beyond it a step spans more physical time than any rate law resolves.
 constexpr double kMaxTimeScale = 1e12;
 
@@ -77,6 +83,10 @@ struct SystemConfig {
   // exact update of the power law, which over N steps at a fixed strain equals N single steps
   // (docs/numerics.md, "Multi-rate creep").
   long creep_interval = 1;
+  // The interval chosen by the run (creep_interval is then its upper bound): after each creep
+  // update the next one spans the most steps that keep (N - 1) x within kAutoCreepSplitTarget,
+  // x per step taken from this update's largest, and at most twice the last interval.
+  bool creep_interval_auto = false;
   double tensile_strength = 1.1e6;
   double compressive_strength = 10.0e6;
   double max_bond_radius_ratio = 1.0;
@@ -199,7 +209,13 @@ class System {
   // construction or reset_max_creep_step() (NaN for other creep laws): what the accuracy of
   // multi-rate creep depends on (docs/numerics.md).
   double max_creep_step() const;
-  void reset_max_creep_step() { creep_x_max_ = 0.0; }
+  // The largest (n - 1) x / n of any creep update since construction or reset_max_creep_step(),
+  // n the steps it spanned: (N - 1) x per step, which multi-rate creep's accuracy is judged by
+  // (kCreepSplitLimit; 0 with creep every step; NaN for other creep laws).
+  double max_creep_split() const;
+  void reset_max_creep_step() { creep_x_max_ = 0.0; creep_split_max_ = 0.0; }
+  // Steps the next creep update spans: creep_interval, or the run's choice with creep_interval_auto.
+  long current_creep_interval() const { return cfg_.creep_interval_auto ? creep_interval_now_ : cfg_.creep_interval; }
   int threads() const { return nthreads_; }
   // Bytes held by the state and the interaction lists (capacities of the arrays).
   std::size_t memory_bytes() const;
@@ -290,6 +306,9 @@ class System {
   long step_ = 0;
   double creep_pending_ = 0.0;  // physical time the bonds' creep has not been updated for (creep_interval > 1)
   double creep_x_max_ = 0.0;    // see max_creep_step()
+  double creep_split_max_ = 0.0;  // see max_creep_split()
+  long creep_steps_pending_ = 0;  // steps gathered since the last creep update (creep_interval_auto)
+  long creep_interval_now_ = 1;   // steps the next creep update spans (creep_interval_auto)
   double skin_ = 0.0;
   int nthreads_ = 1;
   double mean_radius_ = 0.0;

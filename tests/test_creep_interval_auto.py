@@ -1,0 +1,120 @@
+"""The creep interval chosen by the run (creep_interval='auto', docs/numerics.md "Multi-rate
+creep"): after each creep update the next spans N = min(16, 2 N_last, floor(1 + 5e-4 / x)) steps,
+x the update's largest creep step per step, so that (N - 1) x stays within half the accuracy
+limit of multi-rate creep.
+
+Verified here: the intervals a held, relaxing bond goes through are the rule's, computed from the
+closed-form Maxwell stress, and its stress is the closed form at every update; on a squeezed cube
+whose loads climb past the limit the interval falls to 1 and the largest (N - 1) x stays within
+the limit where a fixed N = 8 exceeds it many times, with the plate force within the stated
+bound of the per-step run's; two threads give the same bits as one; a checkpoint between two
+updates resumes bit for bit; the laws it cannot steer by are refused.
+"""
+import math
+
+import numpy as np
+import pytest
+
+import snowdem as sd
+from snowdem.timescale import AUTO_CREEP_SPLIT_TARGET, CREEP_INTERVAL_LIMIT
+
+from bonded import CREEP_ONLY, bonded_chain, held_pair, maxwell_stress, squeezed_cube_force
+
+T_C = -4.0
+
+
+def test_the_engine_aims_where_the_python_layer_says():
+    assert sd._core.creep_split_limit == CREEP_INTERVAL_LIMIT
+    assert sd._core.auto_creep_split_target == AUTO_CREEP_SPLIT_TARGET
+    assert sd.system.AUTO_CREEP_INTERVAL_MAX == 16
+
+
+def test_held_bond_goes_through_the_rules_intervals_on_the_closed_form():
+    E = sd.ice.youngs_modulus(T_C)
+    C = sd.ice.neck_creep_rate(1.0, T_C)
+    strain = 4e-4
+    sigma0 = E * strain
+    x0 = 1.2e-4  # creep step per step at the initial stress: the rule's first limit is 1 + 5e-4 / x0 = 5.17
+    s = held_pair(strain, T_C, physics=CREEP_ONLY, creep_interval="auto")
+    s.time_scale = x0 / (2 * E * C * sigma0 ** 2) / s.dt
+    dtp = s.dt * s.time_scale
+    expected_n, seen, trial = 1, [], sigma0
+    while s.step_count < 40_000:
+        n = s.creep_interval
+        assert n == expected_n, (s.step_count, seen)
+        s.run(n - 1)
+        if n > 1:  # no update before the interval is full
+            assert s.bond_arrays()["normal_stress"][0] == trial
+        s.run(1)
+        after = s.bond_arrays()["normal_stress"][0]
+        assert after == pytest.approx(maxwell_stress(sigma0, E, C, s.physical_time), rel=1e-9)
+        # the rule, from the trial stress of this update (at a fixed strain: what the last one left)
+        x_step = 2 * E * C * dtp * trial ** 2
+        limit = 1 + AUTO_CREEP_SPLIT_TARGET / x_step
+        assert abs(limit - round(limit)) > 1e-9  # not on an integer, where rounding could decide
+        expected_n = max(1, min(16, 2 * n, math.floor(limit)))
+        seen.append(n)
+        trial = after
+    # it climbed 1, 2, 4 to the limit, then followed the relaxing stress up to the cap
+    assert seen[:4] == [1, 2, 4, 5]
+    assert seen[-1] == 16 and sorted(seen) == seen
+    assert s.max_creep_split <= AUTO_CREEP_SPLIT_TARGET
+
+
+def test_squeezed_cube_stays_within_the_limit_where_a_fixed_interval_does_not():
+    ref, _, one = squeezed_cube_force(1)
+    auto, _, s = squeezed_cube_force("auto")
+    _, _, eight = squeezed_cube_force(8)
+    assert one.max_creep_split == 0.0  # every step: nothing split
+    assert eight.max_creep_split > 10 * CREEP_INTERVAL_LIMIT  # the loads climb past what N = 8 allows
+    assert 0 < s.max_creep_split <= CREEP_INTERVAL_LIMIT
+    assert s.creep_interval == 1  # at the end x per step is above the target: an update every step
+    error = np.max(np.abs(auto - ref)) / np.max(np.abs(ref))
+    assert 0 < error < 0.2 * s.max_creep_split  # the bound of docs/numerics.md
+    _, _, early = squeezed_cube_force("auto", steps=80, every=80)
+    assert early.creep_interval == 16  # while the bonds are barely loaded it runs at the cap
+
+
+def test_two_threads_choose_the_same_intervals_and_bits():
+    f1, _, a = squeezed_cube_force("auto", steps=1200, threads=1, every=1)
+    f2, _, b = squeezed_cube_force("auto", steps=1200, threads=2, every=1)
+    assert b.threads == 2
+    assert f1.tobytes() == f2.tobytes()
+    assert a.bond_arrays()["normal_stress"].tobytes() == b.bond_arrays()["normal_stress"].tobytes()
+    assert a.creep_interval == b.creep_interval and a.max_creep_split == b.max_creep_split
+
+
+def test_checkpoint_between_two_updates_resumes_bit_for_bit():
+    def fresh():
+        return held_pair(1e-4, T_C, physics=dict(CREEP_ONLY, sintering_growth=True), creep_interval="auto",
+                         time_scale=2)
+
+    a = fresh()
+    a.run(40)
+    assert a.creep_interval == 16
+    a.run(3)  # in the middle of an interval
+    state = a.save_state()
+    a.run(50)
+    b = fresh()
+    b.load_state(state)
+    b.run(50)
+    for k in ("normal_stress", "viscoplastic_normal_strain", "radius"):
+        assert a.bond_arrays()[k].tobytes() == b.bond_arrays()[k].tobytes(), k
+    assert (a.creep_interval, a.max_creep_split, a.max_creep_step) == (b.creep_interval, b.max_creep_split,
+                                                                       b.max_creep_step)
+    assert a.energy()["dissipated_creep"] == b.energy()["dissipated_creep"]
+
+
+@pytest.mark.parametrize("integrator", ["implicit", "explicit"])
+def test_auto_needs_the_exact_cubic_update(integrator):
+    with pytest.raises(ValueError, match=f"creep_interval = 'auto' needs creep_integrator = 'exact'.*'{integrator}'"):
+        bonded_chain(2, creep_interval="auto", creep_integrator=integrator)
+    p = sd.ice.IceParams()
+    p.creep_exponent = 4.0
+    with pytest.raises(ValueError, match=r"creep_interval = 'auto' .*n = 4"):
+        bonded_chain(2, creep_interval="auto", ice=p)
+
+
+def test_an_unknown_word_is_refused():
+    with pytest.raises(ValueError, match=r"creep_interval = 'adaptive' is not allowed.*\[1, 1000\] or 'auto'"):
+        bonded_chain(2, creep_interval="adaptive")
