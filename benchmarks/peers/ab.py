@@ -3,7 +3,7 @@
     python benchmarks/peers/ab.py --build base=/path/to/stage-a --build new=/path/to/stage-b \
         [--sizes 5000] [--threads 1] [--repeats 5] [--steps 1000] [--scene bonded]
 
-Each --build NAME=DIR (NAME=DIR:N: run it with creep_interval N) is a directory that holds an importable ``snowdem`` package (put first
+Each --build NAME=DIR (NAME=DIR:N: run it with creep_interval N, N a number or auto) is a directory that holds an importable ``snowdem`` package (put first
 on PYTHONPATH; "installed" means the snowdem the interpreter finds by itself). The builds run
 one after another, interleaved repeat by repeat, each in its own process with
 OMP_NUM_THREADS set, so that the ratios come from the same minutes of a noisy shared machine.
@@ -80,7 +80,7 @@ def compare_states(a, b):
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--build", action="append", required=True,
-                    help="NAME=DIR (or NAME=installed); NAME=DIR:N runs that build with creep_interval N")
+                    help="NAME=DIR (or NAME=installed); NAME=DIR:N runs that build with creep_interval N (a number or auto)")
     ap.add_argument("--sizes", type=int, nargs="+", default=[5000])
     ap.add_argument("--threads", type=int, nargs="+", default=[1])
     ap.add_argument("--repeats", type=int, default=3)
@@ -93,8 +93,8 @@ def main():
     for spec in args.build:
         name, d = spec.split("=", 1)
         head, sep, tail = d.rpartition(":")
-        if sep and tail.isdigit():  # NAME=DIR:N -- the build with multi-rate creep (creep_interval N)
-            d, intervals[name] = head, int(tail)
+        if sep and (tail.isdigit() or tail == "auto"):  # NAME=DIR:N -- with multi-rate creep (creep_interval N)
+            d, intervals[name] = head, int(tail) if tail.isdigit() else tail
         else:
             intervals[name] = 1
         builds.append((name, d))

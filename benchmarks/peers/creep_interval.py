@@ -9,7 +9,9 @@ sees the same minutes of a noisy shared machine; the speed ratio to creep_interv
 chunk by chunk and its median reported. At the end each System's bond stresses, spins and
 positions are compared with the per-step one's (largest difference over the largest value), next
 to the same figure for a run whose time step differs by 1e-13 (the scene's sensitivity to
-round-off), with the largest (N - 1) x per step the engine measured (System.max_creep_split)
+round-off) and the number of bonds that broke at another time than in the per-step run (a
+moved break changes the stresses around it far beyond the method's error: docs/numerics.md,
+"Multi-rate creep"), with the largest (N - 1) x per step the engine measured (System.max_creep_split)
 and, for 'auto' (the run chooses N), the interval it ended on. Writes
 benchmarks/results/creep_interval.json. Measures only; asserts nothing.
 """
@@ -33,18 +35,24 @@ def _state(system):
     b = system.bond_arrays()
     return {"positions": np.asarray(system.positions), "angular_velocities": np.asarray(system.angular_velocities),
             "normal_stress": np.asarray(b["normal_stress"]), "shear_stress": np.asarray(b["shear_stress"]),
-            "radius": np.asarray(b["radius"])}
+            "radius": np.asarray(b["radius"]), "broken_at": np.asarray(b["broken_at"])}
 
 
 def _difference(a, b):
-    return {k: float(np.max(np.abs(a[k] - b[k])) / max(np.max(np.abs(b[k])), 1e-300)) for k in b}
+    # broken bonds keep the stresses they broke at: a break one step earlier or later (fracture is
+    # a threshold, and any change of the trajectory can move one) shows here as a large difference,
+    # and in the intact bonds around it; so the breaks that moved are counted beside it
+    d = {k: float(np.max(np.abs(a[k] - b[k])) / max(np.max(np.abs(b[k])), 1e-300)) for k in b if k != "broken_at"}
+    d["breaks_moved"] = int(np.sum(a["broken_at"] != b["broken_at"]))
+    d["breaks"] = int(np.sum(b["broken_at"] >= 0))
+    return d
 
 
 def _interval(text):
     return text if text == "auto" else int(text)
 
 
-def measure(n, threads, intervals, chunks, chunk_steps, warmup):
+def measure(n, threads, intervals, chunks, chunk_steps, warmup, fracture=True):
     scene_file = os.path.join(HERE, "work", f"scene_{n}.json")
     if not os.path.exists(scene_file):
         sys.exit(f"{scene_file} missing: run benchmarks/peers/run.py once (it writes the packings)")
@@ -53,6 +61,9 @@ def measure(n, threads, intervals, chunks, chunk_steps, warmup):
     systems = {N: snowdem_run.build(sc, True, threads, creep_interval=N) for N in intervals}
     perturbed = snowdem_run.build(sc, True, threads)
     perturbed.set_dt(common.DT * (1 + 1e-13))
+    if not fracture:  # the method's own error, without the breaks a tiny change can move by a step
+        for s in list(systems.values()) + [perturbed]:
+            s.physics = {"fracture": False}
     for s in list(systems.values()) + [perturbed]:
         s.run(warmup)
     times = {N: [] for N in intervals}
@@ -64,7 +75,7 @@ def measure(n, threads, intervals, chunks, chunk_steps, warmup):
             times[N].append(time.perf_counter() - t0)
     perturbed.run(chunks * chunk_steps)
     ref = _state(systems[intervals[0]])
-    out = {"grains": n, "threads": threads, "bonds": sc["bonds"], "steps": warmup + chunks * chunk_steps,
+    out = {"grains": n, "threads": threads, "bonds": sc["bonds"], "fracture": fracture, "steps": warmup + chunks * chunk_steps,
            "load_average": os.getloadavg()[0], "round_off_sensitivity": _difference(_state(perturbed), ref),
            "intervals": {}}
     for N in intervals:
@@ -78,7 +89,9 @@ def measure(n, threads, intervals, chunks, chunk_steps, warmup):
                                "difference_to_interval_1": _difference(_state(systems[N]), ref)}
         print(f"n={n} thr={threads} creep_interval={N!s:>4}: {rate:.3e} particle-steps/s, x{statistics.median(ratios):.3f} "
               f"({min(ratios):.2f}-{max(ratios):.2f}) vs 1; normal stress differs by "
-              f"{out['intervals'][N]['difference_to_interval_1']['normal_stress']:.1e} of the largest; (N - 1) x "
+              f"{out['intervals'][N]['difference_to_interval_1']['normal_stress']:.1e} of the largest "
+              f"({out['intervals'][N]['difference_to_interval_1']['breaks_moved']} of "
+              f"{out['intervals'][N]['difference_to_interval_1']['breaks']} breaks moved); (N - 1) x "
               f"{systems[N].max_creep_split:.2e}, ended at N = {systems[N].creep_interval}", flush=True)
     print(f"  round-off sensitivity (dt x (1 + 1e-13)): normal stress {out['round_off_sensitivity']['normal_stress']:.1e}")
     return out
@@ -92,6 +105,8 @@ def main():
     ap.add_argument("--chunks", type=int, default=15)
     ap.add_argument("--chunk-steps", type=int, default=200)
     ap.add_argument("--warmup", type=int, default=200)
+    ap.add_argument("--no-fracture", action="store_true",
+                    help="bonds do not break: the stresses then differ by the method's error alone")
     ap.add_argument("--cell", action="store_true", help=argparse.SUPPRESS)
     ap.add_argument("--out", default=os.path.join(HERE, "..", "results", "creep_interval.json"))
     args = ap.parse_args()
@@ -99,7 +114,7 @@ def main():
         args.intervals = [1] + [N for N in args.intervals if N != 1]
     if args.cell:  # one (grains, threads) cell, in a process of its own (see below)
         print(json.dumps(measure(args.sizes[0], args.threads[0], args.intervals, args.chunks, args.chunk_steps,
-                                 args.warmup)))
+                                 args.warmup, fracture=not args.no_fracture)))
         return
     # each cell in its own process, with OMP_NUM_THREADS set: two OpenMP teams of different sizes
     # in one process disturb each other's timing
@@ -110,6 +125,7 @@ def main():
             cmd = [sys.executable, os.path.abspath(__file__), "--cell", "--sizes", str(n), "--threads", str(t),
                    "--intervals", *map(str, args.intervals), "--chunks", str(args.chunks),
                    "--chunk-steps", str(args.chunk_steps), "--warmup", str(args.warmup)]
+            cmd += ["--no-fracture"] if args.no_fracture else []
             out = subprocess.run(cmd, env=env, capture_output=True, text=True, check=True).stdout.strip().splitlines()
             print("\n".join(out[:-1]), flush=True)
             results.append(json.loads(out[-1]))
