@@ -87,3 +87,20 @@ def squeezed_cube_force(creep_interval, steps=3000, threads=1, every=40):
     sig = sig[sig > 0]
     x = 2 * sd.ice.youngs_modulus(-5) * s.dt * sd.ice.neck_creep_rate(sig, -5) / sig
     return np.array(force), x.max(), s
+
+
+def resumed_beside_uninterrupted(fresh, before, after):
+    """A System from fresh() runs `before` steps, is saved, and runs `after` more; another from
+    fresh() restores the save and runs the same `after` steps. Asserts the two agree bit for bit
+    (bond stresses, viscoplastic strains, neck radii, creep energy); returns both."""
+    a = fresh()
+    a.run(before)
+    state = a.save_state()
+    a.run(after)
+    b = fresh()
+    b.load_state(state)
+    b.run(after)
+    for k in ("normal_stress", "viscoplastic_normal_strain", "radius"):
+        assert a.bond_arrays()[k].tobytes() == b.bond_arrays()[k].tobytes(), k
+    assert a.energy()["dissipated_creep"] == b.energy()["dissipated_creep"]
+    return a, b

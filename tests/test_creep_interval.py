@@ -16,7 +16,8 @@ import pytest
 
 import snowdem as sd
 
-from bonded import CREEP_ONLY, bonded_chain, held_pair, maxwell_stress as _maxwell, squeezed_cube_force
+from bonded import (CREEP_ONLY, bonded_chain, held_pair, maxwell_stress as _maxwell, resumed_beside_uninterrupted,
+                    squeezed_cube_force)
 
 R = 2.5e-3
 RB = 0.5 * R
@@ -129,16 +130,7 @@ def test_checkpoint_between_two_creep_updates_resumes_bit_for_bit():
     def fresh():
         return _held_pair(4e-4, 5, physics=dict(NO_GROWTH, sintering_growth=True), time_scale=1e4)
 
-    a = fresh()
-    a.run(13)  # 3 steps of creep time pending
-    state = a.save_state()
-    a.run(12)
-    b = fresh()
-    b.load_state(state)
-    b.run(12)
-    for k in ("normal_stress", "viscoplastic_normal_strain", "radius"):
-        assert a.bond_arrays()[k].tobytes() == b.bond_arrays()[k].tobytes(), k
-    assert a.energy()["dissipated_creep"] == b.energy()["dissipated_creep"]
+    resumed_beside_uninterrupted(fresh, 13, 12)  # saved with 3 steps of creep time pending
 
 
 def _fnv1a(data):

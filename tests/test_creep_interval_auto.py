@@ -18,7 +18,7 @@ import pytest
 import snowdem as sd
 from snowdem.timescale import AUTO_CREEP_SPLIT_TARGET, CREEP_INTERVAL_LIMIT
 
-from bonded import CREEP_ONLY, bonded_chain, held_pair, maxwell_stress, squeezed_cube_force
+from bonded import CREEP_ONLY, bonded_chain, held_pair, maxwell_stress, resumed_beside_uninterrupted, squeezed_cube_force
 
 T_C = -4.0
 
@@ -89,20 +89,12 @@ def test_checkpoint_between_two_updates_resumes_bit_for_bit():
         return held_pair(1e-4, T_C, physics=dict(CREEP_ONLY, sintering_growth=True), creep_interval="auto",
                          time_scale=2)
 
-    a = fresh()
-    a.run(40)
-    assert a.creep_interval == 16
-    a.run(3)  # in the middle of an interval
-    state = a.save_state()
-    a.run(50)
-    b = fresh()
-    b.load_state(state)
-    b.run(50)
-    for k in ("normal_stress", "viscoplastic_normal_strain", "radius"):
-        assert a.bond_arrays()[k].tobytes() == b.bond_arrays()[k].tobytes(), k
+    s = fresh()
+    s.run(40)
+    assert s.creep_interval == 16  # by step 40 at the cap: saved after 43, in the middle of an interval
+    a, b = resumed_beside_uninterrupted(fresh, 43, 50)
     assert (a.creep_interval, a.max_creep_split, a.max_creep_step) == (b.creep_interval, b.max_creep_split,
                                                                        b.max_creep_step)
-    assert a.energy()["dissipated_creep"] == b.energy()["dissipated_creep"]
 
 
 @pytest.mark.parametrize("integrator", ["implicit", "explicit"])
