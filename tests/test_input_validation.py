@@ -137,6 +137,11 @@ def test_refused_loader_leaves_no_plates():
     (lambda: sd.System(_pair(), allow_unstable_timestep=0.0), TypeError, "allow_unstable_timestep"),
     (lambda: sd.System(_pair()).fix(float("inf")), TypeError, "grain index"),   # was OverflowError
     (lambda: sd.System(_pair()).add_plate((0, 0, -1), (0, 0, 1), youngs_modulus=-1.0), ValueError, "youngs_modulus"),
+    # a denormal wall modulus gave the Hertz wall contact NaN energies (thorough fuzzing, session 13)
+    (lambda: sd.System(_pair(), contact_law="hertz").add_plate((0, 0, -1), (0, 0, 1), youngs_modulus=1e-320),
+     ValueError, r"youngs_modulus = .*\[1, 1e15\] Pa"),
+    (lambda: sd.System(_pair()).add_plate((0, 0, -1), (0, 0, 1), youngs_modulus=float("nan")), ValueError,
+     "youngs_modulus"),
     (lambda: setattr(sd.Physics(), "creep", 1.5), TypeError, "Physics.creep"),  # was taken as True
     (lambda: setattr(sd.ice.IceParams(), "creep_exponent", "3"), TypeError, "IceParams.creep_exponent"),
     (lambda: sd.SampleSpec(radius=1.8e276).validate(), ValueError, "radius"),       # was OverflowError

@@ -32,9 +32,11 @@ void check_material(const WallMaterial& mat) {
   require(std::isfinite(mat.friction) && mat.friction >= 0.0, "material.friction", mat.friction, "it must be >= 0");
   require(std::isfinite(mat.restitution) && mat.restitution > 0.0 && mat.restitution <= 1.0,
           "material.restitution", mat.restitution, "it must lie in (0, 1]");
-  require(mat.youngs_modulus >= 0.0, "material.youngs_modulus", mat.youngs_modulus,
-          "it must be >= 0 Pa (0 or inf = rigid)");
-  const bool rigid = !(mat.youngs_modulus > 0.0) || !std::isfinite(mat.youngs_modulus);
+  // a deformable wall takes the grains' range: a denormal modulus (1e-320, found by fuzzing) gave
+  // the Hertz wall contact NaN stored and damping energies
+  const bool rigid = mat.youngs_modulus == 0.0 || mat.youngs_modulus == std::numeric_limits<double>::infinity();
+  require(rigid || (mat.youngs_modulus >= 1.0 && mat.youngs_modulus <= 1e15), "material.youngs_modulus",
+          mat.youngs_modulus, "it must be 0 or inf (rigid) or lie in [1, 1e15] Pa");
   if (!rigid)
     require(std::isfinite(mat.poisson_ratio) && mat.poisson_ratio > -1.0 && mat.poisson_ratio < 0.5,
             "material.poisson_ratio", mat.poisson_ratio, "it must lie in (-1, 0.5)");
