@@ -8,7 +8,8 @@ closed-form Maxwell stress, and its stress is the closed form at every update; o
 whose loads climb past the limit the interval falls to 1 and the largest (N - 1) x stays within
 the limit where a fixed N = 8 exceeds it many times, with the plate force within the stated
 bound of the per-step run's; two threads give the same bits as one; a checkpoint between two
-updates resumes bit for bit; the laws it cannot steer by are refused.
+updates resumes bit for bit; the laws it cannot steer by are refused; a run whose loads jumped
+past the limit within an interval is reported.
 """
 import math
 
@@ -110,3 +111,23 @@ def test_auto_needs_the_exact_cubic_update(integrator):
 def test_an_unknown_word_is_refused():
     with pytest.raises(ValueError, match=r"creep_interval = 'adaptive' is not allowed.*\[1, 1000\] or 'auto'"):
         bonded_chain(2, creep_interval="adaptive")
+
+
+def test_a_run_beyond_the_limit_is_reported_for_auto_too():
+    # in a brittle run the loads can jump within one interval (validation/creep_interval_pairs.py:
+    # one of 24 seeds reached (N - 1) x = 1.02e-3): the check after compression_test then warns,
+    # naming 'auto', or raises with strict=True
+    from types import SimpleNamespace
+
+    from snowdem.experiment import _check_creep_interval
+
+    over = SimpleNamespace(settings={"max_creep_split": 1.5e-3})
+    with pytest.warns(sd.CreepIntervalWarning, match=r"creep_interval = 'auto' ran with \(N - 1\) x up to 0.0015"):
+        _check_creep_interval(over, "auto", strict=False)
+    with pytest.raises(ValueError, match="creep_interval = 'auto'.*use creep_interval = 1"):
+        _check_creep_interval(over, "auto", strict=True)
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", sd.CreepIntervalWarning)
+        _check_creep_interval(SimpleNamespace(settings={"max_creep_split": 0.9e-3}), "auto", strict=True)
