@@ -5,7 +5,7 @@ real-time run as the reference, at a brittle (4e-2 1/s) and a transitional (4e-4
 time scales of --creep-time-scales.
 
     python validation/speed_accuracy.py [--preset small] [--final-strain 0.002] [--out validation/results]
-        [--creep-intervals auto 8] [--creep-time-scales 1 10] [--no-ladder] [--tag NAME]
+        [--creep-intervals auto 8] [--creep-time-scales 1 10] [--no-ladder] [--sensitivity] [--tag NAME]
 
 Writes speed_accuracy[_NAME].json and speed_accuracy[_NAME].png. The reference is real time (S = 1) at the
 default time-step fraction; each point reports the error of the yield strength, the RMS
@@ -124,7 +124,7 @@ def main():
                        "inertial_number": r.settings["time_scaling"]["inertial_number"], "reference": False,
                        "max_creep_split": r.settings["max_creep_split"],
                        "final_creep_interval": r.settings["final_creep_interval"],
-                       "creep": bool(r.settings["physics"]["creep"]) if "physics" in r.settings else None}
+                       "creep": bool(r.settings["physics"]["creep"])}
                 rows.append(row)
                 save()
                 print(f"  creep_interval={N!s:<4} S={S:<6g} yield {r.yield_strength / 1e3:8.3f} kPa "
@@ -141,15 +141,14 @@ def main():
     fig, axes = plt.subplots(1, len(args.rates), figsize=(5.5 * len(args.rates), 4), squeeze=False)
     for ax, rate in zip(axes[0], args.rates):
         for fraction, marker in zip(FRACTIONS, "os^"):
-            pts = [r for r in rows if r["rate"] == rate and r["fraction"] == fraction and not r["reference"]
-                   and r.get("creep_interval", 1) == 1 and "perturbation" not in r and r in ladder]
+            pts = [r for r in ladder if r["rate"] == rate and r["fraction"] == fraction]
             if pts:
                 ax.loglog([p["wall_time"] for p in pts], [max(abs(p["yield_error"]), 1e-4) for p in pts], marker + "-",
                           label=f"dt = {fraction} x critical")
                 for p in pts:
                     ax.annotate(f"S={p['time_scale']:g}", (p["wall_time"], max(abs(p["yield_error"]), 1e-4)), fontsize=6)
         for N, marker in zip(args.creep_intervals, "*Dvp"):
-            pts = [r for r in rows if r["rate"] == rate and r.get("creep_interval", 1) == N and r in multi_rate]
+            pts = [r for r in multi_rate if r["rate"] == rate and r["creep_interval"] == N]
             if pts:
                 ax.loglog([p["wall_time"] for p in pts], [max(abs(p["yield_error"]), 1e-4) for p in pts], marker,
                           ms=9, label=f"creep_interval={N}, dt = 0.2 x critical")
