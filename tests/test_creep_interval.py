@@ -184,15 +184,10 @@ def test_interval_needs_the_exact_update(integrator):
     bonded_chain(2, creep_interval=1, creep_integrator=integrator)  # every step: any integrator
 
 
-def _squeezed_cube_force(N):
-    force, x_max, _ = squeezed_cube_force(N)
-    return force, x_max
-
-
 def test_plate_force_of_a_squeezed_bonded_cube_converges_at_first_order():
-    ref, x_max = _squeezed_cube_force(1)
+    ref, x_max, _ = squeezed_cube_force(1)
     assert x_max > 1e-3  # creep is strong in the most loaded bonds
-    errs = {N: np.max(np.abs(_squeezed_cube_force(N)[0] - ref)) / np.max(np.abs(ref)) for N in (2, 4, 8)}
+    errs = {N: np.max(np.abs(squeezed_cube_force(N)[0] - ref)) / np.max(np.abs(ref)) for N in (2, 4, 8)}
     for N, e in errs.items():
         assert 0 < e < 0.2 * (N - 1) * x_max  # within the bound of docs/numerics.md (a single bond's)
     per_step = [errs[N] / (N - 1) for N in (2, 4, 8)]

@@ -17,17 +17,12 @@ import numpy as np
 import pytest
 
 import snowdem as sd
-from snowdem.timescale import AUTO_CREEP_SPLIT_TARGET, CREEP_INTERVAL_LIMIT
+from snowdem.timescale import CREEP_INTERVAL_LIMIT
 
 from bonded import CREEP_ONLY, bonded_chain, held_pair, maxwell_stress, resumed_beside_uninterrupted, squeezed_cube_force
 
 T_C = -4.0
-
-
-def test_the_engine_aims_where_the_python_layer_says():
-    assert sd._core.creep_split_limit == CREEP_INTERVAL_LIMIT
-    assert sd._core.auto_creep_split_target == AUTO_CREEP_SPLIT_TARGET
-    assert sd.system.AUTO_CREEP_INTERVAL_MAX == 16
+TARGET = 5e-4  # the rule's (N - 1) x, as docs/numerics.md states it (not read from the engine)
 
 
 def test_held_bond_goes_through_the_rules_intervals_on_the_closed_form():
@@ -51,7 +46,7 @@ def test_held_bond_goes_through_the_rules_intervals_on_the_closed_form():
         assert after == pytest.approx(maxwell_stress(sigma0, E, C, s.physical_time), rel=1e-9)
         # the rule, from the trial stress of this update (at a fixed strain: what the last one left)
         x_step = 2 * E * C * dtp * trial ** 2
-        limit = 1 + AUTO_CREEP_SPLIT_TARGET / x_step
+        limit = 1 + TARGET / x_step
         assert abs(limit - round(limit)) > 1e-9  # not on an integer, where rounding could decide
         expected_n = max(1, min(16, 2 * n, math.floor(limit)))
         seen.append(n)
@@ -59,7 +54,7 @@ def test_held_bond_goes_through_the_rules_intervals_on_the_closed_form():
     # it climbed 1, 2, 4 to the limit, then followed the relaxing stress up to the cap
     assert seen[:4] == [1, 2, 4, 5]
     assert seen[-1] == 16 and sorted(seen) == seen
-    assert s.max_creep_split <= AUTO_CREEP_SPLIT_TARGET
+    assert s.max_creep_split <= TARGET
 
 
 def test_squeezed_cube_stays_within_the_limit_where_a_fixed_interval_does_not():

@@ -22,9 +22,7 @@ import warnings
 
 import snowdem as sd
 
-
-def _interval(text):
-    return text if text == "auto" else int(text)
+from speed_accuracy import creep_interval_arg  # validation/ is on the path of a script run from it
 
 
 def main():
@@ -34,7 +32,7 @@ def main():
     ap.add_argument("--rate", type=float, default=4e-2)
     ap.add_argument("--final-strain", type=float, default=0.002)
     ap.add_argument("--record-every", type=float, default=2.5e-5)
-    ap.add_argument("--intervals", type=_interval, nargs="+", default=["auto", 8])
+    ap.add_argument("--intervals", type=creep_interval_arg, nargs="+", default=["auto", 8])
     ap.add_argument("--out", default=os.path.join(os.path.dirname(__file__), "results"))
     args = ap.parse_args()
     warnings.simplefilter("ignore", sd.CreepIntervalWarning)  # recorded per run instead
@@ -47,6 +45,7 @@ def main():
             "time_scaling": "real time", "snowdem_version": sd.__version__, "build_info": sd.build_info,
             "started": time.strftime("%Y-%m-%dT%H:%M:%S")}
     path = os.path.join(args.out, "creep_interval_pairs.json")
+    os.makedirs(args.out, exist_ok=True)
     for seed in range(1, args.seeds + 1):
         sample = sd.generate_sample(sd.preset(args.preset, seed=seed))
         t0 = time.perf_counter()

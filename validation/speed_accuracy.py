@@ -36,7 +36,8 @@ def run(sample, rate, S, fraction, final_strain, record_every, threads=1, creep_
     return r, time.perf_counter() - t0
 
 
-def _interval(text):
+def creep_interval_arg(text):
+    """A command-line creep_interval: a number of steps or 'auto'."""
     return text if text == "auto" else int(text)
 
 
@@ -54,7 +55,7 @@ def main():
     ap.add_argument("--record-every", type=float, default=2.5e-5)
     ap.add_argument("--max-wall", type=float, default=1800.0, help="skip settings expected to exceed this (s)")
     ap.add_argument("--threads", type=int, default=1, help="per run (1: wall times comparable on a shared machine)")
-    ap.add_argument("--creep-intervals", type=_interval, nargs="*", default=[],
+    ap.add_argument("--creep-intervals", type=creep_interval_arg, nargs="*", default=[],
                     help="multi-rate creep settings to add (N or auto), at fraction 0.2")
     ap.add_argument("--creep-time-scales", type=float, nargs="+", default=[1, 10])
     ap.add_argument("--no-ladder", action="store_true", help="only the reference and the multi-rate points")
@@ -80,12 +81,21 @@ def main():
         meta["load_average"] = os.getloadavg()
         with open(os.path.join(args.out, name + ".json"), "w") as f:
             json.dump({"meta": meta, "rows": rows}, f, indent=1)
+    def record(study, rate, S, fraction, N, r, wall, ref, **extra):
+        """One run's row against the reference, kept and saved at once."""
+        row = {"rate": rate, "time_scale": S, "fraction": fraction, "creep_interval": N, "wall_time": wall,
+               "study": study, "yield_strength": r.yield_strength,
+               "yield_error": r.yield_strength / ref.yield_strength - 1.0, "curve_error": curve_error(ref, r),
+               "inertial_number": r.settings["time_scaling"]["inertial_number"],
+               "max_creep_split": r.settings["max_creep_split"],
+               "final_creep_interval": r.settings["final_creep_interval"], "reference": study == "reference", **extra}
+        rows.append(row)
+        save()
+        return row
+
     for rate in args.rates:
         ref, ref_wall = run(sample, rate, 1, 0.2, args.final_strain, args.record_every, args.threads)
-        rows.append({"rate": rate, "time_scale": 1, "fraction": 0.2, "creep_interval": 1, "wall_time": ref_wall,
-                     "yield_strength": ref.yield_strength, "yield_error": 0.0, "curve_error": 0.0,
-                     "inertial_number": ref.settings["time_scaling"]["inertial_number"], "reference": True})
-        save()
+        record("reference", rate, 1, 0.2, 1, ref, ref_wall, ref)
         print(f"rate {rate:g}: reference {ref.yield_strength / 1e3:.3f} kPa in {ref_wall:.1f} s", flush=True)
         for fraction in ([] if args.no_ladder else FRACTIONS):
             for S in LADDER_S:
@@ -94,39 +104,21 @@ def main():
                 if ref_wall / S * 0.2 / fraction > args.max_wall:
                     continue
                 r, wall = run(sample, rate, S, fraction, args.final_strain, args.record_every, args.threads)
-                row = {"rate": rate, "time_scale": S, "fraction": fraction, "creep_interval": 1, "wall_time": wall,
-                       "study": "ladder",
-                       "yield_strength": r.yield_strength,
-                       "yield_error": r.yield_strength / ref.yield_strength - 1.0, "curve_error": curve_error(ref, r),
-                       "inertial_number": r.settings["time_scaling"]["inertial_number"], "reference": False}
-                rows.append(row)
-                save()
+                row = record("ladder", rate, S, fraction, 1, r, wall, ref)
                 print(f"  S={S:<6g} f={fraction:<4} yield {r.yield_strength / 1e3:8.3f} kPa "
                       f"err {100 * row['yield_error']:+6.2f} %  curve {100 * row['curve_error']:5.2f} %  "
                       f"I={row['inertial_number']:.2e}  {wall:7.1f} s", flush=True)
         for label, fraction, options in (SENSITIVITY if args.sensitivity else ()):
             r, wall = run(sample, rate, 1, fraction, args.final_strain, args.record_every, args.threads, **options)
-            rows.append({"rate": rate, "time_scale": 1, "fraction": fraction, "creep_interval": 1, "wall_time": wall,
-                         "yield_strength": r.yield_strength, "yield_error": r.yield_strength / ref.yield_strength - 1.0,
-                         "curve_error": curve_error(ref, r), "reference": False, "perturbation": label})
-            save()
+            row = record("sensitivity", rate, 1, fraction, 1, r, wall, ref, perturbation=label)
             print(f"  {label}: yield {r.yield_strength / 1e3:8.3f} kPa "
-                  f"err {100 * rows[-1]['yield_error']:+6.2f} %  curve {100 * rows[-1]['curve_error']:5.2f} %", flush=True)
+                  f"err {100 * row['yield_error']:+6.2f} %  curve {100 * row['curve_error']:5.2f} %", flush=True)
         for N in args.creep_intervals:
             for S in args.creep_time_scales:
                 if ref_wall / S > args.max_wall or (N == 1 and S == 1):
                     continue
                 r, wall = run(sample, rate, S, 0.2, args.final_strain, args.record_every, args.threads, N)
-                row = {"rate": rate, "time_scale": S, "fraction": 0.2, "creep_interval": N, "wall_time": wall,
-                       "study": "multi-rate",
-                       "yield_strength": r.yield_strength,
-                       "yield_error": r.yield_strength / ref.yield_strength - 1.0, "curve_error": curve_error(ref, r),
-                       "inertial_number": r.settings["time_scaling"]["inertial_number"], "reference": False,
-                       "max_creep_split": r.settings["max_creep_split"],
-                       "final_creep_interval": r.settings["final_creep_interval"],
-                       "creep": bool(r.settings["physics"]["creep"])}
-                rows.append(row)
-                save()
+                row = record("multi-rate", rate, S, 0.2, N, r, wall, ref, creep=bool(r.settings["physics"]["creep"]))
                 print(f"  creep_interval={N!s:<4} S={S:<6g} yield {r.yield_strength / 1e3:8.3f} kPa "
                       f"err {100 * row['yield_error']:+6.2f} %  curve {100 * row['curve_error']:5.2f} %  "
                       f"(N - 1) x {row['max_creep_split']:.1e}, ended at N = {row['final_creep_interval']}  {wall:7.1f} s",
@@ -154,7 +146,7 @@ def main():
                           ms=9, label=f"creep_interval={N}, dt = 0.2 x critical")
                 for p in pts:
                     ax.annotate(f"S={p['time_scale']:g}", (p["wall_time"], max(abs(p["yield_error"]), 1e-4)), fontsize=6)
-        for p in [r for r in rows if r["rate"] == rate and "perturbation" in r]:
+        for p in [r for r in rows if r["rate"] == rate and r["study"] == "sensitivity"]:
             ax.axhline(max(abs(p["yield_error"]), 1e-4), color="purple", ls=":", lw=0.8,
                        label=f"reference, {p['perturbation']}")
         ref = [r for r in rows if r["rate"] == rate and r["reference"]][0]

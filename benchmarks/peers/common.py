@@ -165,3 +165,8 @@ def physics_check(sc, final_pos, bonded):
         L = np.linalg.norm(final_pos[bonds[:, 1]] - final_pos[bonds[:, 0]], axis=1)
         out["max_bond_strain"] = float(np.abs(L / r0 - 1).max())
     return out
+
+
+def creep_interval_arg(text):
+    """A command-line creep_interval: a number of steps or 'auto'."""
+    return text if text == "auto" else int(text)

@@ -48,10 +48,6 @@ def _difference(a, b):
     return d
 
 
-def _interval(text):
-    return text if text == "auto" else int(text)
-
-
 def measure(n, threads, intervals, chunks, chunk_steps, warmup, fracture=True):
     scene_file = os.path.join(HERE, "work", f"scene_{n}.json")
     if not os.path.exists(scene_file):
@@ -101,7 +97,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--sizes", type=int, nargs="+", default=[5000, 20000])
     ap.add_argument("--threads", type=int, nargs="+", default=[1, 2])
-    ap.add_argument("--intervals", type=_interval, nargs="+", default=[1, 2, 4, 8, 16, "auto"])
+    ap.add_argument("--intervals", type=common.creep_interval_arg, nargs="+", default=[1, 2, 4, 8, 16, "auto"])
     ap.add_argument("--chunks", type=int, default=15)
     ap.add_argument("--chunk-steps", type=int, default=200)
     ap.add_argument("--warmup", type=int, default=200)

@@ -86,7 +86,7 @@ def main():
     ap.add_argument("--seconds", type=float, default=4.0, help="wall time of each timed run")
     ap.add_argument("--chunk", type=int, default=100, help="steps between looks at the clock")
     ap.add_argument("--warmup", type=int, default=200)
-    ap.add_argument("--creep-interval", type=lambda t: t if t == "auto" else int(t), default=8,
+    ap.add_argument("--creep-interval", type=common.creep_interval_arg, default=8,
                     help="creep_interval of the bonded scene (a number of steps or auto)")
     ap.add_argument("--out", default=os.path.join(RESULTS, "host_capacity.json"))
     ap.add_argument("--md", default=os.path.join(RESULTS, "host_capacity.md"))

@@ -37,8 +37,8 @@ RESULTS = os.path.join(os.path.dirname(HERE), "results")
 # interval the run chooses within the accuracy limit ('auto'; docs/numerics.md)
 ALL_CODES = ["snowdem", "snowdem-ice", "snowdem-creep8", "snowdem-auto", "lammps", "liggghts", "yade"]
 CREEP_INTERVAL = {"snowdem-creep8": 8, "snowdem-auto": "auto"}
-# the multi-rate variants, each with its own ratio column against the peers
-MULTI_RATE = {"snowdem-creep8": "creep8", "snowdem-auto": "auto"}
+# the multi-rate variants, each with its own ratio column against the peers (named by the suffix)
+MULTI_RATE = {code: code.removeprefix("snowdem-") for code in CREEP_INTERVAL}
 DEFAULT_CODES = ["snowdem", "lammps", "liggghts", "yade"]
 PEERS = {"lammps": "lmp", "liggghts": "liggghts", "yade": "yade"}
 

@@ -71,7 +71,7 @@ def main(cfg_path):
     res = {"loop_seconds": loop, "steps": cfg["steps"], "setup_seconds": setup_s,
            "creep_interval": cfg.get("creep_interval", 1),
            "final_creep_interval": int(system.creep_interval),  # the run's own choice with 'auto'
-           "max_creep_split": float(system.max_creep_split) if hasattr(system, "max_creep_split") else None,
+           "max_creep_split": float(system.max_creep_split),
            "dt": system.dt, "critical_timestep": system.critical_timestep(),
            "critical_mode": system.critical_mode,
            "kinetic_energy": e["kinetic_translational"] + e["kinetic_rotational"],

@@ -16,7 +16,7 @@ import warnings
 
 from numpy import bool_ as np_bool
 
-from . import ice
+from . import _core, ice
 
 QUASI_STATIC_INERTIAL_NUMBER = 1e-3  # GDR MiDi (2004), Eur. Phys. J. E: quasi-static regime
 #: inertial number the automatic choice aims at (an effective rate of 0.05 1/s for 5 mm grains).
@@ -38,10 +38,10 @@ CREEP_NEGLIGIBLE = 1e-3
 #: largest creep step per step of the run: the stresses then lie within 0.2 (N - 1) x_max = 2e-4 of
 #: the largest per-step one (measured splitting error, tests/test_creep_interval.py), 15-30 times
 #: below the yield bias the automatic time scaling accepts (AUTO_INERTIAL_NUMBER above; docs/numerics.md)
-CREEP_INTERVAL_LIMIT = 1e-3
+CREEP_INTERVAL_LIMIT = _core.creep_split_limit  # 1e-3, set in the engine (system.hpp)
 #: creep_interval='auto' chooses N to keep (N - 1) x within this (half the limit: loads may rise
-#: within one interval); the engine's constant, repeated here next to the limit it halves
-AUTO_CREEP_SPLIT_TARGET = 0.5 * CREEP_INTERVAL_LIMIT
+#: within one interval)
+AUTO_CREEP_SPLIT_TARGET = _core.auto_creep_split_target
 
 
 class TimeScalingWarning(UserWarning):
