@@ -16,9 +16,9 @@ import common
 import snowdem as sd
 
 
-def build(sc, bonded, threads, contact_law="hertz", creep_interval=1):
+def build(sc, bonded, threads, contact_law="hertz", creep_interval=1, **system_options):
     """The peer scene as a snowdem System (Hertz law by default, or the ice law; creep_interval > 1
-    or 'auto': multi-rate creep, docs/numerics.md)."""
+    or 'auto': multi-rate creep, docs/numerics.md; system_options: more System options)."""
     pos, radii, bonds, r0 = common.load_packing(sc)
     if bonded:
         sample = sd.Sample(pos, radii, bonds=bonds, bond_radii=np.full(len(bonds), common.BOND_RADIUS))
@@ -35,7 +35,8 @@ def build(sc, bonded, threads, contact_law="hertz", creep_interval=1):
     if creep_interval != 1:
         opts["creep_interval"] = creep_interval
     system = sd.System(sample, contact_law=contact_law, temperature_c=-10, gravity=(0, 0, -common.GRAVITY),
-                       dt=common.DT, threads=threads, physics={"creep": bonded, "fracture": bonded}, **opts)
+                       dt=common.DT, threads=threads, physics={"creep": bonded, "fracture": bonded}, **opts,
+                       **system_options)
     wall = dict(friction=common.FRICTION, youngs_modulus=common.YOUNG, poisson_ratio=common.POISSON,
                 restitution=common.RESTITUTION)
     system.add_plate((0, 0, sc["floor_z"]), (0, 0, 1), **wall)
