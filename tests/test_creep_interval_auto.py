@@ -7,8 +7,9 @@ Verified here: the intervals a held, relaxing bond goes through are the rule's, 
 closed-form Maxwell stress, and its stress is the closed form at every update; on a squeezed cube
 whose loads climb past the limit the interval falls to 1 and the largest (N - 1) x stays within
 the limit where a fixed N = 8 exceeds it many times, with the plate force within the stated
-bound of the per-step run's; two threads give the same bits as one; a checkpoint between two
-updates resumes bit for bit; the laws it cannot steer by are refused; a run whose loads jumped
+bound of the per-step run's; a bond sintered inside an interval closes it, so that it creeps
+from its formation on, like the per-step run's bond to the bit; two threads give the same bits as
+one; a checkpoint between two updates resumes bit for bit; the laws it cannot steer by are refused; a run whose loads jumped
 past the limit within an interval is reported.
 """
 import math
@@ -69,6 +70,51 @@ def test_squeezed_cube_stays_within_the_limit_where_a_fixed_interval_does_not():
     assert 0 < error < 0.2 * s.max_creep_split  # the bound of docs/numerics.md
     _, _, early = squeezed_cube_force("auto", steps=80, every=80)
     assert early.creep_interval == 16  # while the bonds are barely loaded it runs at the cap
+
+
+def _held_pair_beside_a_sintering_contact(creep_interval, steps_to_form):
+    """A bond held at a normal strain of 1e-4 (x = 1e-5 per step, so 'auto' climbs to N = 16) and,
+    far from it, two grains pressed together that sinter a bond after steps_to_form steps; all
+    grains fixed."""
+    r = 2.5e-3
+    pos = np.array([[0, 0, 0], [2 * r, 0, 0], [0, 10 * r, 0], [2 * r * 0.9995, 10 * r, 0]])
+    sample = sd.Sample(pos, np.full(4, r), bonds=np.array([[0, 1]]), bond_radii=np.array([0.5 * r]))
+    E, C = sd.ice.youngs_modulus(T_C), sd.ice.neck_creep_rate(1.0, T_C)
+    dt = sd.System(sample, temperature_c=T_C).dt
+    S = 1e-5 / (2 * E * C * (E * 1e-4) ** 2) / dt
+    s = sd.System(sample, temperature_c=T_C, gravity=(0, 0, 0), physics=dict(CREEP_ONLY, bond_formation=True),
+                  creep_interval=creep_interval, time_scale=S, bond_formation_time=steps_to_form * dt * S)
+    s.fix([0, 1, 2, 3])
+    s.positions[1, 0] = 2 * r * (1 + 1e-4)
+    s.invalidate_forces()
+    return s
+
+
+def test_a_bond_formed_within_an_interval_creeps_from_its_formation_on():
+    runs = {}
+    for interval in ("auto", 1):
+        s = _held_pair_beside_a_sintering_contact(interval, steps_to_form=150.5)
+        intervals = []
+        while s.n_bonds == 1 and s.step_count < 1000:
+            intervals.append(s.creep_interval)
+            s.run(1)
+        runs[interval] = (s, intervals)
+    auto, intervals = runs["auto"]
+    per_step, _ = runs[1]
+    # both formed it in step 151; 'auto' was at N = 16 (updates in steps 15, 31, ..., 143, 159):
+    # the bond came 8 steps into an interval
+    assert auto.step_count == per_step.step_count == 151 and auto.n_bonds == 2
+    assert intervals[15:] == [16] * (151 - 15)
+    assert auto.creep_interval == 1  # the interval closed with the step, the new bond starts the rule afresh
+    auto.run(1)
+    per_step.run(1)
+    a, b = auto.bond_arrays(), per_step.bond_arrays()
+    assert np.isfinite(a["normal_stress"][1]) and a["normal_stress"][1] < 0  # the contact's compression
+    # its first creep update spanned the one step it existed, as in the per-step run
+    for field in ("normal_stress", "viscoplastic_normal_strain"):
+        assert a[field][1] == b[field][1], field
+    # the held bond, updated at the formation (8 steps early), stays on the per-step run's stress
+    assert a["normal_stress"][0] == pytest.approx(b["normal_stress"][0], rel=1e-9)
 
 
 def test_two_threads_choose_the_same_intervals_and_bits():

@@ -172,7 +172,10 @@ void System::bond_forces_() {
   // (dt = 0) gathers nothing and leaves the creep alone, and so does a step with creep switched
   // off (set_physics): only time with creep on is relaxed.
   // A fixed N updates in the steps that are multiples of N; the automatic interval counts the
-  // steps gathered since its last update.
+  // steps gathered since its last update, and also closes it in a step that forms bonds: a bond
+  // formed inside an interval would otherwise creep, at the next update, over the time gathered
+  // before it existed (and its load, new to the rule, could exceed the split target at once).
+  // The new bonds then start the rule afresh from N = 1.
   const bool auto_interval = cfg_.creep_interval_auto;
   const long N = cfg_.creep_interval;
   bool creep_now = true;
@@ -183,7 +186,7 @@ void System::bond_forces_() {
     if (dt > 0.0 && p.creep) {
       creep_pending_ += dtp;
       ++creep_steps_pending_;
-      if (auto_interval ? creep_steps_pending_ >= creep_interval_now_ : (step_ + 1) % N == 0) {
+      if (auto_interval ? creep_steps_pending_ >= creep_interval_now_ || bonds_forming_ : (step_ + 1) % N == 0) {
         creep_now = true;
         dtp_creep = creep_pending_;
         steps_in_update = creep_steps_pending_;
@@ -455,7 +458,8 @@ void System::bond_forces_() {
     creep_x_max_ = std::max(creep_x_max_, x_update);
     creep_split_max_ = std::max(creep_split_max_, x_update * static_cast<double>(steps_in_update - 1) /
                                                       static_cast<double>(steps_in_update));
-    if (auto_interval) creep_interval_now_ = next_creep_interval(x_update, dtp_creep, dtp, creep_interval_now_, N);
+    if (auto_interval)
+      creep_interval_now_ = bonds_forming_ ? 1 : next_creep_interval(x_update, dtp_creep, dtp, creep_interval_now_, N);
   }
   if (healed > 0) {
     bonds_healed_ += healed;

@@ -27,7 +27,8 @@ void System::pair_forces_() {
   const bool form = cfg_.physics.bond_formation && dt > 0.0;
   const double t_form = cfg_.bond_formation_time;
   std::uint8_t* live = pair_live_.data();
-#pragma omp parallel num_threads(nthreads_)
+  int forming = 0;  // any contact flagged to sinter (form_bonds_ turns them into bonds after the bonds' step)
+#pragma omp parallel num_threads(nthreads_) reduction(| : forming)
   {
     Dissipation dis;
 #pragma omp for schedule(static)
@@ -58,13 +59,17 @@ void System::pair_forces_() {
         pair_Ti_[k] = li * nxF;
         pair_Tj_[k] = lj * nxF;
         live[k] = 1;
-        if (form && h.age >= t_form) h.flags |= ContactHistory::kFormBond;
+        if (form && h.age >= t_form) {
+          h.flags |= ContactHistory::kFormBond;
+          forming = 1;
+        }
       } else if (live[k]) {
         clear_pair_slots_(k);
       }
     }
     tl[thread_id()] = dis;
   }
+  bonds_forming_ = forming != 0;
   for (const Dissipation& d : tl) {
     ledger_.friction += d.friction;
     ledger_.plastic += d.plastic;

@@ -309,6 +309,9 @@ class System {
   double creep_split_max_ = 0.0;  // see max_creep_split()
   long creep_steps_pending_ = 0;  // steps gathered since the last creep update (creep_interval_auto)
   long creep_interval_now_ = 1;   // steps the next creep update spans (creep_interval_auto)
+  // a contact of this step sinters into a bond at its end (set by pair_forces_, read by
+  // bond_forces_ in the same force evaluation, so never stale and not checkpointed)
+  bool bonds_forming_ = false;
   double skin_ = 0.0;
   int nthreads_ = 1;
   double mean_radius_ = 0.0;
