@@ -70,6 +70,19 @@ def test_same_seed_same_sample_bit_for_bit():
     assert not np.array_equal(a.positions[: min(a.n_grains, c.n_grains)], c.positions[: min(a.n_grains, c.n_grains)])
 
 
+def _listed_by_grain(bonds):
+    b = np.asarray(bonds)
+    return bool(np.all(b[:, 0] < b[:, 1]) and np.array_equal(np.lexsort((b[:, 1], b[:, 0])), np.arange(len(b))))
+
+
+def test_bonds_listed_by_grain(samples):
+    # the engine keeps a sample's bond order as its memory layout (docs/samples.md, step 7)
+    for s in samples.values():
+        assert s.n_bonds > 0 and _listed_by_grain(s.bonds)
+    aged = sd.generate_sample(sd.SampleSpec(density=408.0, seed=5, sintering_age=86400.0, **SMALL))
+    assert _listed_by_grain(aged.bonds)  # the necks sintered by the aging join the list in place
+
+
 def test_box_geometry():
     s = sd.generate_sample(sd.SampleSpec(density=450.0, geometry="box", width=0.03, depth=0.025, height=0.03, seed=2))
     assert s.density() == pytest.approx(450.0, rel=0.01)
