@@ -9,8 +9,8 @@ whose loads climb past the limit the interval falls to 1 and the largest (N - 1)
 the limit where a fixed N = 8 exceeds it many times, with the plate force within the stated
 bound of the per-step run's; a bond sintered inside an interval closes it, so that it creeps
 from its formation on, like the per-step run's bond to the bit; two threads give the same bits as
-one; a checkpoint between two updates resumes bit for bit; the laws it cannot steer by are refused; a run whose loads jumped
-past the limit within an interval is reported.
+one; a checkpoint between two updates resumes bit for bit; the laws it cannot steer by are
+refused; a run whose loads jumped past the limit within an interval is reported.
 """
 import math
 

@@ -11,10 +11,10 @@ chunk by chunk and its median reported. At the end each System's bond stresses, 
 positions are compared with the per-step one's (largest difference over the largest value), next
 to the same figures for a run whose time step differs by 1e-13 (the scene's sensitivity to
 round-off) and for one whose bonds are 1e-4 stronger (a change of about the multi-rate error's
-size), both with creep every step; and the number of bonds that broke at another step than in the per-step run (a
-moved break changes the stresses around it far beyond the method's error: docs/numerics.md,
-"Multi-rate creep"), with the largest (N - 1) x per step the engine measured (System.max_creep_split)
-and, for 'auto' (the run chooses N), the interval it ended on. Writes
+size), both with creep every step; and the number of bonds that broke at another step than in
+the per-step run (a moved break changes the stresses around it far beyond the method's error:
+docs/numerics.md, "Multi-rate creep"), with the largest (N - 1) x per step the engine measured
+(System.max_creep_split) and, for 'auto' (the run chooses N), the interval it ended on. Writes
 benchmarks/results/creep_interval.json. Measures only; asserts nothing.
 """
 import argparse
