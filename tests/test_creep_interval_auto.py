@@ -113,7 +113,9 @@ def test_a_bond_formed_within_an_interval_creeps_from_its_formation_on():
     # its first creep update spanned the one step it existed, as in the per-step run
     for field in ("normal_stress", "viscoplastic_normal_strain"):
         assert a[field][1] == b[field][1], field
-    # the held bond, updated at the formation (8 steps early), stays on the per-step run's stress
+    # the held bond, updated at the formation (8 steps early), stays on the per-step run's stress:
+    # at a fixed strain the exact n = 3 update over two spans equals the two updates in turn, so
+    # only round-off separates them
     assert a["normal_stress"][0] == pytest.approx(b["normal_stress"][0], rel=1e-9)
 
 

@@ -32,6 +32,8 @@ sys.path.insert(0, HERE)
 import common  # noqa: E402
 import snowdem_run  # noqa: E402
 
+import snowdem as sd  # noqa: E402
+
 
 def _state(system):
     b = system.bond_arrays()
@@ -59,18 +61,14 @@ def _difference(a, b):
 
 
 #: the bond tensile strength the scene runs with: the engine's default (Pa)
-TENSILE_STRENGTH = snowdem_run.sd._core.SystemConfig().tensile_strength
+TENSILE_STRENGTH = sd._core.SystemConfig().tensile_strength
 
 
 def scene(n, seed):
-    """The peer scene of n grains: run.py's packing (seed 1), or another seed's, written once into work/seed_<seed>/."""
-    if seed != 1:
-        return common.make_packing(n, seed, os.path.join(HERE, "work", f"seed_{seed}"))
-    scene_file = os.path.join(HERE, "work", f"scene_{n}.json")
-    if not os.path.exists(scene_file):
-        sys.exit(f"{scene_file} missing: run benchmarks/peers/run.py once (it writes the packings)")
-    with open(scene_file) as f:
-        return json.load(f)
+    """The peer scene of n grains: run.py's packing (seed 1, in work/), or another seed's in
+    work/seed_<seed>/; make_packing reuses one already written."""
+    workdir = os.path.join(HERE, "work") if seed == 1 else os.path.join(HERE, "work", f"seed_{seed}")
+    return common.make_packing(n, seed, workdir)
 
 
 def measure(n, threads, intervals, chunks, chunk_steps, warmup, fracture=True, seed=1):

@@ -208,8 +208,7 @@ def _age_bonds(positions, radii, bonds, neck, age, temperature_c, params=None):
         touching = pairs[gap <= 0.0]
         existing = {tuple(b) for b in np.sort(bonds, axis=1)} if len(bonds) else set()
         new = np.array([p for p in touching if tuple(p) not in existing], dtype=np.int64).reshape(-1, 2)
-        if len(new):
-            new = new[np.lexsort((new[:, 1], new[:, 0]))]
+        if len(new):  # (generate_sample lists all bonds by grain afterwards)
             c = np.minimum(radii[new[:, 0]], radii[new[:, 1]])
             r_new = c * min(1.0, float(neck_ratio(age, temperature_c, params)))
             bonds = np.vstack([bonds.reshape(-1, 2), new])
