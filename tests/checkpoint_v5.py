@@ -35,6 +35,16 @@ def record(s):
             "viscoplastic_normal_strain": np.array(b["viscoplastic_normal_strain"]), "radius": np.array(b["radius"])}
 
 
+def assert_runs_on_as_recorded(now, ref):
+    """The fields recorded after the resume against the fixture's: to round-off of the field's
+    scale, not bit for bit, since session 15's creep update (relax_cubic, bond.hpp) rounds otherwise
+    than 676fc17's (measured: within 1e-12 of each field's largest value after the 300 steps; a
+    field read into the wrong place differs by its whole size)."""
+    for k, v in now.items():
+        scale = np.max(np.abs(ref[k]))
+        assert np.max(np.abs(v - ref[k])) <= 1e-9 * scale, (k, np.max(np.abs(v - ref[k])), scale)
+
+
 def main():
     s = build()
     s.run(STEPS)

@@ -169,3 +169,47 @@ def test_one_step_relaxation_matches_the_closed_form(x):
     ref = float(Decimal(s_tr) / (Decimal(1) + Decimal(x_used)).sqrt())
     assert got == pytest.approx(ref, rel=4e-16, abs=0.0)
     assert abs(got) <= s_tr  # never overshoots: creep only relaxes
+
+
+@pytest.mark.parametrize("x", [0.0, 1e-14, 1e-10, 1e-6, 3e-5, 9.99e-5, 1e-4, 1.01e-4, 1e-3, 0.5, 7.0])
+def test_released_energy_of_one_step_matches_the_closed_form(x):
+    # the kernels' relax_cubic (bond.hpp): ratio (1 + x)^(-1/2) and released e_tr^2 - e^2 =
+    # e_tr^2 x / (1 + x), x = k e_tr^2, against a 40-digit reference. Below x = 1e-4 released is
+    # formed as e_tr^2 x r^2, to a few ulps; the difference e_tr^2 - (r e_tr)^2 of before lost all
+    # but log10(1 / x) digits there (7e-3 relative at x = 1e-14). Above it, the difference is
+    # kept (an overflowing x would make x r^2 inf x 0): within a few ulps of 1 over x.
+    from decimal import Decimal, getcontext
+
+    from snowdem import _core
+
+    getcontext().prec = 40
+    s2 = 4e-8
+    k = x / s2
+    ratio, released = _core.relax_cubic(k, s2)
+    x_used = Decimal(k) * Decimal(s2)  # x as the kernel rounds it, before its own rounding
+    assert ratio == pytest.approx(float(1 / (1 + x_used).sqrt()), rel=4e-16, abs=0.0)
+    ref = float(Decimal(s2) * x_used / (1 + x_used))
+    assert released == pytest.approx(ref, rel=5e-16 if x < 1e-4 else 6e-16 / x, abs=0.0)
+
+
+@pytest.mark.parametrize("d", [-1e-21, -1e-19, -1e-17, -1e-14, -1e-10, -1e-7, -1e-6, -3e-3])
+@pytest.mark.parametrize("rcap", [2.5e-3, 1.2e-3])
+def test_neck_growth_of_one_update_matches_eq16(d, rcap):
+    # the kernels' grown_neck_radius (bond.hpp): r_new = sqrt(R^2 - (sqrt(R^2 - r_b^2) + d)^2),
+    # capped at rcap (and R where the cap height is used up), against a 40-digit reference. The
+    # increment r_new - r_b is kept to the rounding of the new radius (within one ulp; below half
+    # an ulp it is lost, as any update of a stored double loses it): the form of before, through
+    # h + d and R^2 - h_new^2, missed it by 1.1 and 2.1 ulps at d = -1e-17 and -1e-14 (1.2e-2 and
+    # 2.2e-5 of the increment).
+    from decimal import Decimal, getcontext
+
+    from snowdem import _core
+
+    getcontext().prec = 40
+    R, rb = 2.5e-3, 1.1e-3
+    r_new, f = _core.grown_neck_radius(rb, R, rcap, d)
+    h_new = (Decimal(R) ** 2 - Decimal(rb) ** 2).sqrt() + Decimal(d)
+    ref = min((Decimal(R) ** 2 - h_new ** 2).sqrt() if h_new > 0 else Decimal(R), Decimal(rcap))
+    assert abs((Decimal(r_new) - Decimal(rb)) - (ref - Decimal(rb))) <= Decimal(math.ulp(float(ref)))
+    assert f == pytest.approx(float(ref / Decimal(rb)), rel=4e-16, abs=0.0)
+    assert rb <= r_new <= rcap

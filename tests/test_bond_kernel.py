@@ -56,6 +56,8 @@ def _assert_identical(a, b):
 CASES = {
     "creep": dict(time_scale=1e5),
     "creep_growth_factor": dict(time_scale=1e5, sintering_growth_factor=0.3),
+    # necks that grow into their cap (grown_neck_radius of bond.hpp: the lanes past it)
+    "creep_growth_cap": dict(time_scale=1e5, max_bond_radius_ratio=0.5),
     "fracture_nominal": dict(tensile_strength=2e4, compressive_strength=2e5, time_scale=1e3),
     "fracture_peripheral": dict(tensile_strength=2e4, compressive_strength=2e5, fracture_criterion="peripheral",
                                 contact_law="hertz"),
@@ -85,6 +87,12 @@ def test_vector_kernels_are_bit_identical_to_the_scalar_one(monkeypatch, kernel,
         x = _relax_x(ref, CASES[case])
         assert (x < 0.5e-4).any() and (x >= 1e-4).any(), (x.min(), x.max())
         assert ref["max_creep_step"][0] >= x.max()  # the kernels' own largest x
+    if case == "creep_growth_cap":  # necks grew into the cap within the run
+        _, radii, _ = _packing()
+        p = ref["pairs"]
+        rcap = 0.5 * np.minimum(radii[p[:, 0]], radii[p[:, 1]])
+        start = squeezed(*_packing(), speed=2.0, temperature_c=-5, dt=4e-7, **CASES[case])[0]
+        assert ((start.bond_arrays()["radius"] < rcap) & (ref["radius"] == rcap)).sum() >= 5
     assert counts == ref_counts
     _assert_identical(state, ref)
 

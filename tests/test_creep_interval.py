@@ -142,9 +142,10 @@ def _fnv1a(data):
 
 def test_checkpoint_of_the_previous_version_resumes_with_nothing_pending():
     # version 4 ended before the pending creep time and the largest creep step: the version-5
-    # fixture's bytes without them, re-summed, resume as the version-5 build ran on (its run had
-    # creep every step, so nothing was pending); since session 12 the bond records of both are
-    # converted on reading (tests/checkpoint_v5.py)
+    # fixture's bytes without them, re-summed, resume as the version-5 bytes do, bit for bit (its
+    # run had creep every step, so nothing was pending), and so as the version-5 build ran on (to
+    # round-off since session 15, checkpoint_v5.assert_runs_on_as_recorded); since session 12 the
+    # bond records of both are converted on reading (tests/checkpoint_v5.py)
     import checkpoint_v5
 
     ref = np.load(checkpoint_v5.FIXTURE)
@@ -158,8 +159,13 @@ def test_checkpoint_of_the_previous_version_resumes_with_nothing_pending():
     b.load_state(v4)
     assert b.max_creep_step == 0.0  # not in version 4
     b.run(checkpoint_v5.STEPS)
-    for k, v in checkpoint_v5.record(b).items():
-        assert np.array_equal(v, ref[k]), k
+    a = checkpoint_v5.build()
+    a.load_state(v5)
+    a.run(checkpoint_v5.STEPS)
+    from_v4, from_v5 = checkpoint_v5.record(b), checkpoint_v5.record(a)
+    for k, v in from_v4.items():
+        assert np.array_equal(v, from_v5[k]), k
+    checkpoint_v5.assert_runs_on_as_recorded(from_v4, ref)
 
 
 @pytest.mark.parametrize("value", [0, -3, 1001])

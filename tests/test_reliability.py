@@ -229,8 +229,9 @@ def test_system_load_state_refuses_damage_and_keeps_the_state():
 def test_version_5_checkpoint_restores():
     # A checkpoint of the state version 5 (bond records with three viscoplastic strains no law
     # read, before session 12), written by the build of 676fc17 (tests/checkpoint_v5.py), restores
-    # into today's bond records and runs on exactly as that build ran on: the same bits after 300
-    # more steps of a squeezed, creeping, bonded cube.
+    # into today's bond records and runs on as that build ran on: after 300 more steps of a
+    # squeezed, creeping, bonded cube the same bits until session 15, to round-off since (its
+    # creep update rounds otherwise, checkpoint_v5.assert_runs_on_as_recorded).
     import checkpoint_v5
 
     ref = np.load(checkpoint_v5.FIXTURE)
@@ -239,8 +240,7 @@ def test_version_5_checkpoint_restores():
     s.run(checkpoint_v5.STEPS)
     now = checkpoint_v5.record(s)
     assert (now["viscoplastic_normal_strain"] != 0).all()  # every bond crept before and after the restore
-    for k, v in now.items():
-        assert np.array_equal(v, ref[k]), k
+    checkpoint_v5.assert_runs_on_as_recorded(now, ref)
 
 
 _SAVE_A_SQUEEZED_CUBE = """

@@ -325,6 +325,25 @@ PYBIND11_MODULE(_core, m) {
         py::arg("params"), py::arg("integrator"), py::arg("modulus"), py::arg("coefficient"), py::arg("dt"),
         py::arg("stress_trial"), py::arg("stress_old"));
 
+  m.def("relax_cubic",
+        [](double k, double s2) {
+          double released = 0.0, x_max = 0.0;
+          const double r = relax_cubic(k, s2, released, x_max);
+          return py::make_tuple(r, released);
+        },
+        py::arg("coefficient"), py::arg("strain_squared"),
+        "The kernels' exact cubic creep update of one strain component (bond.hpp): (ratio e / e_tr, "
+        "released = e_tr^2 - e^2) for x = coefficient * strain_squared.");
+  m.def("grown_neck_radius",
+        [](double rb, double R, double rcap, double d) {
+          double f = 0.0;
+          const double r = grown_neck_radius(rb, R, rcap, d, f);
+          return py::make_tuple(r, f);
+        },
+        py::arg("radius"), py::arg("cap_radius"), py::arg("max_radius"), py::arg("height_change"),
+        "The kernels' neck growth of one creep update (eq. 16, bond.hpp): (new radius, new / old radius) "
+        "for a cap height changed by height_change < 0.");
+
   // ---------------- configuration ----------------
   py::class_<Physics> physics_cls(m, "Physics", "Physics switches of a run (model no more than the scene needs)");
   physics_cls.def(py::init<>());

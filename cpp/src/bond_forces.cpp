@@ -38,29 +38,38 @@ inline double pressure_melting_factor(const BondLawParams& p, double sigma_n) {
   return x < 0.02 ? 1.0 + x * (1.0 + x * (0.5 + x * (1.0 / 6.0 + x * (1.0 / 24.0)))) : std::exp(x);
 }
 
-// relax_ratio of bond.hpp, with the creep step x of the exact cubic update (the only law
-// System::max_creep_step reports) gathered into x_max from the one x the ratio is formed of
-inline double relax_ratio_tracked(const BondLawParams& p, double M, double coef, double dtp, double s_tr,
-                                  double s_old, double& x_max) {
-  if (!exact_cubic_creep(p.ice, p.integrator)) return relax_ratio(p.ice, p.integrator, M, coef, dtp, s_tr, s_old);
-  const double x = cubic_creep_step(M, coef, dtp, s_tr);
-  if (x > x_max) x_max = x;
-  return relax_ratio_cubic(x);
+// One strain component's creep: returns the ratio e / e_tr by which its strain relaxes, and sets
+// `released` = e_tr^2 - e^2. The exact cubic update (cubic: exact_cubic_creep) by relax_cubic of
+// bond.hpp with its coefficient k, gathering x into x_max; any other law or integrator by
+// relax_ratio, which needs the trial and previous stresses M e_tr and M e_old.
+inline double relax_strain(const BondLawParams& p, bool cubic, double M, double coef, double k, double dtp,
+                           double e_tr, double e_old, double& released, double& x_max) {
+  const double s2 = e_tr * e_tr;
+  if (cubic) return relax_cubic(k, s2, released, x_max);
+  const double r = relax_ratio(p.ice, p.integrator, M, coef, dtp, M * e_tr, M * e_old);
+  const double e = e_tr * r;
+  released = s2 - e * e;
+  return r;
 }
 
-// Relax the magnitude of a vector strain component (shear, bending), keeping its direction.
-// Returns the elastic energy density released (J/m^3): 0.5 (s_tr^2 - s^2) / M.
-inline double relax_vector(const BondLawParams& p, double M, double coef, double dtp, Vec3& strain,
-                           const Vec3& strain_old, double& x_max) {
+// The same for a vector strain (shear, bending): its length relaxes, its direction stays. The
+// exact cubic update needs only the squared length; the length itself (a root) only the others.
+inline double relax_vector(const BondLawParams& p, bool cubic, double M, double coef, double k, double dtp,
+                           Vec3& strain, const Vec3& strain_old, double& x_max) {
   const double g2 = strain.squaredNorm();
-  if (g2 == 0.0) return 0.0;
-  const double g_tr = std::sqrt(g2);
-  // the previous stress only matters to the explicit rule: no extra root on the hot path
-  const double s_old = exact_cubic_creep(p.ice, p.integrator) ? 0.0 : M * strain_old.norm();
-  const double r = relax_ratio_tracked(p, M, coef, dtp, M * g_tr, s_old, x_max);
-  const double g = g_tr * r;
+  double released = 0.0;
+  double r;
+  if (cubic) {
+    r = relax_cubic(k, g2, released, x_max);
+  } else {
+    if (g2 == 0.0) return 0.0;
+    const double g_tr = std::sqrt(g2);
+    r = relax_ratio(p.ice, p.integrator, M, coef, dtp, M * g_tr, M * strain_old.norm());
+    const double g = g_tr * r;
+    released = g2 - g * g;
+  }
   strain *= r;
-  return 0.5 * M * (g2 - g * g);
+  return released;
 }
 
 // Principal stresses at the neck against the strengths of ice, without square roots: with
@@ -196,6 +205,11 @@ void System::bond_forces_() {
     }
   }
   const double E = p.E, G = p.G;
+  // the exact cubic update's coefficients 2 M^3 C dt (bond.hpp, relax_cubic), each bond's
+  // pressure-melting factor times these
+  const bool cubic = exact_cubic_creep(p.ice, p.integrator);
+  const double k_uniaxial = cubic_creep_coefficient(E, p.creep_uniaxial, dtp_creep);
+  const double k_shear = cubic_creep_coefficient(G, p.creep_shear, dtp_creep);
   std::vector<BondAcc> tl(nthreads_);
 
   // Where the vectorised kernel covers the law, it updates each thread's intact bonds and sums
@@ -212,9 +226,9 @@ void System::bond_forces_() {
     a.n_grains = st_.n;
     a.F = bond_F_[0].data(); a.Ti = bond_Ti_[0].data(); a.Tj = bond_Tj_[0].data();
     a.mode = bond_mode_.data();
-    a.dt = dt; a.dtp = dtp_creep; a.E = E; a.G = G;
+    a.dt = dt; a.E = E; a.G = G;
     a.creep_step = creep_now;
-    a.creep_uniaxial = p.creep_uniaxial; a.creep_shear = p.creep_shear;
+    a.k_uniaxial = k_uniaxial; a.k_shear = k_shear;
     a.growth = p.growth; a.fracture = p.fracture; a.nominal_fracture = p.nominal_fracture;
     a.pressure_melting = p.pressure_melting;
     a.temperature = p.temperature; a.melting_slope = p.ice.melting_slope;
@@ -343,28 +357,28 @@ void System::bond_forces_() {
         const double A = bond_area(rb);
         const double fpm = pressure_melting_factor(p, E * b.eps_n);
         const double Cu = p.creep_uniaxial * fpm, Cs = p.creep_shear * fpm;
+        const double ku = k_uniaxial * fpm, ks = k_shear * fpm;
         const double e_tr = b.eps_n;
-        b.eps_n = e_tr * relax_ratio_tracked(p, E, Cu, dtp_creep, E * e_tr, E * eps_old, acc.x_max);
+        double released;
+        b.eps_n = e_tr * relax_strain(p, cubic, E, Cu, ku, dtp_creep, e_tr, eps_old, released, acc.x_max);
         const double dvp = e_tr - b.eps_n;
         b.vp_n += dvp;
-        double w = 0.5 * E * (e_tr * e_tr - b.eps_n * b.eps_n) * A * L0;
-        w += relax_vector(p, G, Cs, dtp_creep, b.gam_s, gs_old, acc.x_max) * A * L0;
+        double w = 0.5 * E * released * A * L0;
+        w += 0.5 * G * relax_vector(p, cubic, G, Cs, ks, dtp_creep, b.gam_s, gs_old, acc.x_max) * A * L0;
         if (p.rotation) {
-          const double t_tr = b.gam_t;
-          b.gam_t = t_tr * relax_ratio_tracked(p, G, Cs, dtp_creep, G * t_tr, G * gt_old, acc.x_max);
-          w += 0.5 * G * (t_tr * t_tr - b.gam_t * b.gam_t) * bond_polar_over_r2(rb) * L0;
-          w += relax_vector(p, E, Cu, dtp_creep, b.gam_b, gb_old, acc.x_max) * bond_inertia_over_r2(rb) * L0;
+          b.gam_t *= relax_strain(p, cubic, G, Cs, ks, dtp_creep, b.gam_t, gt_old, released, acc.x_max);
+          w += 0.5 * G * released * bond_polar_over_r2(rb) * L0;
+          w += 0.5 * E * relax_vector(p, cubic, E, Cu, ku, dtp_creep, b.gam_b, gb_old, acc.x_max) *
+               bond_inertia_over_r2(rb) * L0;
         }
         creep_sums[k % simd::kCreepLanes] += w;
         if (p.growth && dvp < 0.0) {
           const double R = b.cap_radius;
           const double rcap = p.max_radius_ratio * R;
           if (rb < rcap) {
-            const double hgt = std::sqrt(std::max(R * R - rb * rb, 0.0));
-            const double hnew = std::max(hgt + dvp * L0 * p.growth_factor, 0.0);  // dvp < 0: creep shortening
-            const double rnew = std::min(std::sqrt(R * R - hnew * hnew), rcap);
+            double f;
+            const double rnew = grown_neck_radius(rb, R, rcap, dvp * L0 * p.growth_factor, f);  // dvp < 0: shortening
             // peripheral rotational strains are phi r_b / L: keep the rotations, rescale
-            const double f = rnew / rb;
             b.gam_t *= f;
             b.gam_b *= f;
             b.radius = rb = rnew;

@@ -172,27 +172,19 @@ inline bool any(Mask m) { return SNOWDEM_SIMD_ANY(m) != 0; }
 // 0.5 or 0.25 only shifts the exponent, so it commutes with every rounding); J likewise with 0.5.
 inline V area(V r) { return kPi * r * r; }
 
-// relax_ratio_cubic of bond.hpp, x = 2 M coef dt |s_tr|^2: the series where it is exact, the
-// division and square root only when a lane needs them; x_max gathers the largest x lane by lane
-inline V relax_ratio(double M2, V coef, double dtp, V s_tr, V& x_max) {
-  const V x = M2 * coef * dtp * s_tr * s_tr;  // M2 = 2 M, the scalar code's 2.0 * M
+// relax_cubic of bond.hpp (k = 2 M^3 C dt, s2 = e_tr^2): the series where it is exact, the
+// division and square root only when a lane needs them; x_max gathers the largest x lane by lane.
+// A zero strain needs no select: x = 0 gives the ratio 1 and released +0.0, the scalar values.
+inline V relax_cubic(V k, V s2, V& released, V& x_max) {
+  const V x = k * s2;
   x_max = sel(x > x_max, x, x_max);
   const Mask series = x < kRelaxSeriesLimit;
   const V r = 1.0 - x * (0.5 - x * (0.375 - x * 0.3125));
+  released = s2 * (x * (r * r));
   if (!any(~series)) return r;
-  return sel(series, r, 1.0 / vsqrt(1.0 + x));
-}
-
-// relax_vector of bond_forces.cpp. Its early return for a zero strain needs no select here: at
-// g2 = 0 the ratio is exactly 1, so the strain is multiplied by 1 and the work is +0.0, the
-// scalar code's values bit for bit.
-inline V relax_vec(double M, V coef, double dtp, V3& strain, V& x_max) {
-  const V g2 = sqnorm(strain);
-  const V g_tr = vsqrt(g2);
-  const V r = relax_ratio(2.0 * M, coef, dtp, M * g_tr, x_max);
-  const V g = g_tr * r;
-  strain = mul(strain, r);
-  return 0.5 * M * (g2 - g * g);
+  const V r_root = 1.0 / vsqrt(1.0 + x);
+  released = sel(series, released, s2 * (1.0 - r_root * r_root));
+  return sel(series, r, r_root);
 }
 
 // rotate_strains_into_plane of bond.hpp: the series in every lane, rotate_into_plane's division
@@ -235,7 +227,7 @@ constexpr int kCreepVectors = kCreepLanes / W;
 BondKernelSums SNOWDEM_SIMD_NAME(const BondKernelArgs& a, std::size_t begin, std::size_t end) {
   V creep_sums[kCreepVectors] = {};  // partial sum L of bond_simd.hpp is lane L % W of vector L / W
   V x_max = {};                      // largest creep step of the intact lanes so far
-  const double dt = a.dt, dtp = a.dtp, E = a.E, G = a.G;
+  const double dt = a.dt, E = a.E, G = a.G;
   const double inv_T = 1.0 / a.temperature;
   const double T_max = kIcePointK - 1e-3;
   if (begin >= end) return {};  // (an empty range has no bond for the lanes to repeat)
@@ -337,32 +329,47 @@ BondKernelSums SNOWDEM_SIMD_NAME(const BondKernelArgs& a, std::size_t begin, std
           for (int l = 0; l < W; ++l)
             if (need_exp[l]) fpm[l] = std::exp(x[l]);
       }
-      const V Cu = a.creep_uniaxial * fpm, Cs = a.creep_shear * fpm;
+      const V ku = a.k_uniaxial * fpm, ks = a.k_shear * fpm;
       const V e_tr = eps_n;
-      eps_n = e_tr * relax_ratio(2.0 * E, Cu, dtp, E * e_tr, x_block);
+      V released;
+      eps_n = e_tr * relax_cubic(ku, e_tr * e_tr, released, x_block);
       const V dvp = e_tr - eps_n;
       vp_n = vp_n + dvp;
-      w = 0.5 * E * (e_tr * e_tr - eps_n * eps_n) * A * L0;
-      w = w + relax_vec(G, Cs, dtp, gam_s, x_block) * A * L0;
-      {
-        const V t_tr = gam_t;
-        gam_t = t_tr * relax_ratio(2.0 * G, Cs, dtp, G * t_tr, x_block);
-        w = w + 0.5 * G * (t_tr * t_tr - gam_t * gam_t) * (0.5 * A) * L0;
-        w = w + relax_vec(E, Cu, dtp, gam_b, x_block) * (0.25 * A) * L0;
-      }
+      w = 0.5 * E * released * A * L0;
+      gam_s = mul(gam_s, relax_cubic(ks, sqnorm(gam_s), released, x_block));
+      w = w + 0.5 * G * released * A * L0;
+      gam_t = gam_t * relax_cubic(ks, gam_t * gam_t, released, x_block);
+      w = w + 0.5 * G * released * (0.5 * A) * L0;
+      gam_b = mul(gam_b, relax_cubic(ku, sqnorm(gam_b), released, x_block));
+      w = w + 0.5 * E * released * (0.25 * A) * L0;
       if (a.growth) {  // neck growth by pressure sintering (eq. 16)
         const V R = cap;
         const V rcap = a.max_radius_ratio * R;
         const Mask grow = (dvp < 0.0) & (rb < rcap);
-        if (any(grow)) {
+        if (any(grow)) {  // grown_neck_radius of bond.hpp: the series, the rest lane by lane
           V h2 = R * R - rb * rb;
           h2 = sel(h2 < 0.0, splat(0.0), h2);
-          const V hgt = vsqrt(h2);
-          V hnew = hgt + dvp * L0 * a.growth_factor;
-          hnew = sel(hnew < 0.0, splat(0.0), hnew);
-          V rnew = vsqrt(R * R - hnew * hnew);
-          rnew = sel(rcap < rnew, rcap, rnew);
-          const V f = rnew / rb;
+          const V h = vsqrt(h2);
+          const V d = dvp * L0 * a.growth_factor;
+          const V h_new = h + d;
+          const V z = -d * (h + h_new) / (rb * rb);
+          const V g = z * (0.5 - z * (0.125 - z * 0.0625));
+          V f = 1.0 + g;
+          V rnew = rb + rb * g;
+          const Mask series = (h_new > 0.0) & (z < kGrowthSeriesLimit) & ~(rnew > rcap);
+          const Mask slow = grow & ~series;
+          if (any(slow))
+            for (int l = 0; l < W; ++l) {
+              if (!slow[l]) continue;
+              if (!(h_new[l] > 0.0 && z[l] < kGrowthSeriesLimit)) {
+                rnew[l] = h_new[l] > 0.0 ? rb[l] * std::sqrt(1.0 + z[l]) : R[l];
+                f[l] = rnew[l] / rb[l];
+              }
+              if (rnew[l] > rcap[l]) {
+                rnew[l] = rcap[l];
+                f[l] = rcap[l] / rb[l];
+              }
+            }
           gam_t = sel(grow, gam_t * f, gam_t);
           gam_b = sel3(grow, mul(gam_b, f), gam_b);
           rb = sel(grow, rnew, rb);

@@ -16,6 +16,7 @@
 // ice, minimum principal stress against its compressive strength.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 
@@ -171,6 +172,63 @@ inline void rotate_strains_into_plane(Vec3& s, Vec3& b, const Vec3& n) {
 inline double relax_ratio_cubic(double x) {
   if (x < simd::kRelaxSeriesLimit) return 1.0 - x * (0.5 - x * (0.375 - x * 0.3125));
   return 1.0 / std::sqrt(1.0 + x);
+}
+
+// The kernels' form of the exact cubic update, for a strain component e (a vector strain: its
+// length) with s2 = e^2: x = k s2 with k = cubic_creep_coefficient(M, coef, dt) = 2 M^3 coef dt
+// (cubic_creep_step with s_tr = M e, equal up to rounding), formed once per bond and step, so no
+// component needs its stress -- nor a vector its length, whose square root was two of the creep
+// update's four roots. Returns the ratio r = e / e_tr; `released` gets s2 (1 - r^2), the factor
+// of the energy density 0.5 M s2 (1 - r^2) the step releases, written s2 x r^2 (1 - r^2 =
+// x / (1 + x) = x r^2): the difference s2 - (r e)^2 of before lost all digits but log10(1 / x)
+// of them to cancellation (6 of 16 at x = 1e-10, a usual step). Where x is above the series'
+// limit the difference is kept (x r^2 would be inf x 0 for an overflowing x). x_max gathers x.
+inline double cubic_creep_coefficient(double M, double coef, double dt_phys) {
+  return 2.0 * M * M * M * dt_phys * coef;
+}
+inline double relax_cubic(double k, double s2, double& released, double& x_max) {
+  const double x = k * s2;
+  if (x > x_max) x_max = x;
+  if (x < simd::kRelaxSeriesLimit) {
+    const double r = 1.0 - x * (0.5 - x * (0.375 - x * 0.3125));
+    released = s2 * (x * (r * r));
+    return r;
+  }
+  const double r = 1.0 / std::sqrt(1.0 + x);
+  released = s2 * (1.0 - r * r);
+  return r;
+}
+
+// Neck growth (eq. 16) in one creep update: the cap height h = sqrt(R^2 - r_b^2) shrinks by the
+// creep shortening, h_new = h + d (d = f L d(eps_vp) < 0), and the radius becomes
+// r_new = sqrt(R^2 - h_new^2), capped at r_cap. Written r_new = r_b sqrt(1 + z) with
+// z = -d (h + h_new) / r_b^2 (as R^2 - h_new^2 = r_b^2 + h^2 - h_new^2), and below
+// kGrowthSeriesLimit (the usual update) sqrt(1 + z) - 1 = g = z/2 - z^2/8 + z^3/16 (the next term,
+// 5/128 z^4, is below 4e-18): one root, for h, and one division, side by side, where the form
+// before took two roots and a division one after the other (its largest stall in the kernel's
+// profile). It is also closer: r_b + r_b g keeps the increment to the rounding of r_b itself,
+// where h + d and R^2 - h_new^2 each rounded at the scale of h and R^2. (An update that grows
+// r_b by less than half its last bit -- real-time creep, d ~ 1e-20 m -- is lost either way.)
+// h_new <= 0 (the cap flattened through) gives R. Returns r_new; f gets r_new / r_b, the factor
+// of the peripheral strains. The vectorised kernels repeat this lane by lane.
+inline double grown_neck_radius(double rb, double R, double rcap, double d, double& f) {
+  const double h = std::sqrt(std::max(R * R - rb * rb, 0.0));
+  const double h_new = h + d;
+  const double z = -d * (h + h_new) / (rb * rb);
+  double r_new;
+  if (h_new > 0.0 && z < simd::kGrowthSeriesLimit) {
+    const double g = z * (0.5 - z * (0.125 - z * 0.0625));
+    f = 1.0 + g;
+    r_new = rb + rb * g;
+  } else {
+    r_new = h_new > 0.0 ? rb * std::sqrt(1.0 + z) : R;
+    f = r_new / rb;
+  }
+  if (r_new > rcap) {
+    r_new = rcap;
+    f = rcap / rb;
+  }
+  return r_new;
 }
 
 // The ratio sigma / s_tr of relax_stress: the hot path (exact power law, n = 3) inline, every

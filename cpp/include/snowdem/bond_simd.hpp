@@ -19,6 +19,9 @@ constexpr int kBondStateDoubles = 13;
 // Below this x = 2 M coef dt |s_tr|^2 both kernels relax a stress by a series (bond.hpp,
 // relax_ratio_cubic) instead of a division and a square root.
 constexpr double kRelaxSeriesLimit = 1e-4;
+// Below z = (r_new^2 - r_b^2) / r_b^2, the relative growth of a neck's squared radius in one creep
+// update, both kernels grow it by the series of sqrt(1 + z) (bond.hpp, grown_neck_radius).
+constexpr double kGrowthSeriesLimit = 1e-4;
 // Below y = d^2 / |v|^2 (the part of a strain vector v that a bond's turn in one step moved out
 // of its plane, relative) both kernels restore the length of the bond's shear and bending strains
 // by a series (bond.hpp, rotate_strains_into_plane) instead of a division and a square root each.
@@ -59,9 +62,10 @@ struct BondKernelArgs {
   std::uint8_t *mode = nullptr;
   // law (exact power-law creep with n = 3, rotation on, no dashpots, no aging: the caller
   // uses the scalar kernel otherwise)
-  // dtp: the physical time the creep update spans; creep_step false: no creep, pressure melting
-  // or neck growth in this step (multi-rate creep, SystemConfig::creep_interval)
-  double dt = 0, dtp = 0, E = 0, G = 0, creep_uniaxial = 0, creep_shear = 0;
+  // k_uniaxial, k_shear: the creep coefficients of relax_cubic (bond.hpp) for the physical time
+  // the creep update spans; creep_step false: no creep, pressure melting or neck growth in this
+  // step (multi-rate creep, SystemConfig::creep_interval)
+  double dt = 0, E = 0, G = 0, k_uniaxial = 0, k_shear = 0;
   bool creep_step = true;
   bool growth = false, fracture = false, nominal_fracture = false, pressure_melting = false;
   double temperature = 0, melting_slope = 0, q_over_r = 0;  // pressure melting
@@ -71,7 +75,7 @@ struct BondKernelArgs {
 constexpr std::uint8_t kBrokenBond = 255;
 
 // What a kernel call returns besides the bonds: the creep work (J) of its intact bonds, summed as
-// kCreepLanes says, and the largest creep step x = 2 M C dt s_tr^2 of their four components in a
+// kCreepLanes says, and the largest creep step x = 2 M^3 C dt e_tr^2 of their four components in a
 // creep update (0 in a step without one; a max, so the order does not matter).
 struct BondKernelSums {
   double creep = 0.0, x_max = 0.0;
