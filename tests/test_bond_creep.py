@@ -173,11 +173,11 @@ def test_one_step_relaxation_matches_the_closed_form(x):
 
 @pytest.mark.parametrize("x", [0.0, 1e-14, 1e-10, 1e-6, 3e-5, 9.99e-5, 1e-4, 1.01e-4, 1e-3, 0.5, 7.0])
 def test_released_energy_of_one_step_matches_the_closed_form(x):
-    # the kernels' relax_cubic (bond.hpp): ratio (1 + x)^(-1/2) and released e_tr^2 - e^2 =
-    # e_tr^2 x / (1 + x), x = k e_tr^2, against a 40-digit reference. Below x = 1e-4 released is
-    # formed as e_tr^2 x r^2, to a few ulps; the difference e_tr^2 - (r e_tr)^2 of before lost all
-    # but log10(1 / x) digits there (7e-3 relative at x = 1e-14). Above it, the difference is
-    # kept (an overflowing x would make x r^2 inf x 0): within a few ulps of 1 over x.
+    # the kernels' relax_cubic (bond.hpp): ratio r = (1 + x)^(-1/2), crept fraction 1 - r and
+    # released e_tr^2 - e^2 = e_tr^2 x / (1 + x), x = k e_tr^2, against a 40-digit reference.
+    # Below x = 1e-4 the fraction is the series and released e_tr^2 q (2 - q), to a few ulps; the
+    # differences e_tr - r e_tr and e_tr^2 - (r e_tr)^2 of before lost all but log10(1 / x) digits
+    # there (7e-3 relative at x = 1e-14). Above it q = 1 - r: within a few ulps of 1 over x.
     from decimal import Decimal, getcontext
 
     from snowdem import _core
@@ -185,11 +185,13 @@ def test_released_energy_of_one_step_matches_the_closed_form(x):
     getcontext().prec = 40
     s2 = 4e-8
     k = x / s2
-    ratio, released = _core.relax_cubic(k, s2)
+    ratio, fraction, released = _core.relax_cubic(k, s2)
     x_used = Decimal(k) * Decimal(s2)  # x as the kernel rounds it, before its own rounding
-    assert ratio == pytest.approx(float(1 / (1 + x_used).sqrt()), rel=4e-16, abs=0.0)
-    ref = float(Decimal(s2) * x_used / (1 + x_used))
-    assert released == pytest.approx(ref, rel=5e-16 if x < 1e-4 else 6e-16 / x, abs=0.0)
+    r_ref = 1 / (1 + x_used).sqrt()
+    assert ratio == pytest.approx(float(r_ref), rel=4e-16, abs=0.0)
+    rel = 5e-16 if x < 1e-4 else 6e-16 / x
+    assert fraction == pytest.approx(float(1 - r_ref), rel=rel, abs=0.0)
+    assert released == pytest.approx(float(Decimal(s2) * x_used / (1 + x_used)), rel=rel, abs=0.0)
 
 
 @pytest.mark.parametrize("d", [-1e-21, -1e-19, -1e-17, -1e-14, -1e-10, -1e-7, -1e-6, -3e-3])
@@ -213,3 +215,30 @@ def test_neck_growth_of_one_update_matches_eq16(d, rcap):
     assert abs((Decimal(r_new) - Decimal(rb)) - (ref - Decimal(rb))) <= Decimal(math.ulp(float(ref)))
     assert f == pytest.approx(float(ref / Decimal(rb)), rel=4e-16, abs=0.0)
     assert rb <= r_new <= rcap
+
+
+@pytest.mark.parametrize("temperature_c,strain", [(-20.0, -1e-4), (-20.0, -5e-4), (-0.5, -1e-4), (-0.5, -8e-4),
+                                                  (-20.0, 1e-4)])
+def test_pressure_melting_speeds_creep_as_the_warmer_ice(temperature_c, strain):
+    # a compressed neck creeps with C(T) exp(Q/R (1/T - 1/T_eff)), T_eff = T + (dT_m/dp) |sigma|
+    # kept 1 mK below the melting point; none in tension. Q of the regime (60 / 139 kJ/mol below /
+    # above -10 C, ice.hpp). The factor is read back from one step of a held pair: its creep work
+    # 0.5 sigma^2 / E x / (1 + x) A L gives the step's x = 2 E C f dt sigma^2. The cases: the series
+    # in u = dT / T (-20 C, 0.9 MPa; -0.5 C, 0.9 MPa), the difference of reciprocals (-20 C, 4.6 MPa)
+    # and the cap (-0.5 C, 7.2 MPa: 0.53 K warmer). Tolerance: the factor's own series below
+    # x_pm = 0.02 is exact to x_pm^5 / 120 (2.7e-11).
+    phys = {"creep": True, "fracture": False, "sintering_growth": False, "pressure_melting": True}
+    s = _held_pair(strain, temperature_c, physics=phys)
+    E, C = sd.ice.youngs_modulus(temperature_c), sd.ice.neck_creep_rate(1.0, temperature_c)
+    s.time_scale = 10.0
+    s.run(1)
+    b = s.bond_arrays()
+    A, L0 = np.pi * b["radius"][0] ** 2, b["length"][0]
+    sigma0 = E * ((s.positions[1, 0] - s.positions[0, 0]) - L0) / L0  # the trial stress of the step
+    y = 2.0 * s.energy()["dissipated_creep"] * E / (sigma0 ** 2 * A * L0)
+    x = y / (1.0 - y)
+    factor = x / (2.0 * E * C * s.dt * s.time_scale * sigma0 ** 2)
+    T = temperature_c + 273.15
+    Q = 60e3 if T < 263.15 else 139e3
+    T_eff = min(T + 7.4e-8 * max(-sigma0, 0.0), 273.15 - 1e-3)
+    assert factor == pytest.approx(math.exp(Q / 8.314462618 * (1.0 / T - 1.0 / T_eff)), rel=5e-11)

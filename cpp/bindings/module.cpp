@@ -327,13 +327,13 @@ PYBIND11_MODULE(_core, m) {
 
   m.def("relax_cubic",
         [](double k, double s2) {
-          double released = 0.0, x_max = 0.0;
-          const double r = relax_cubic(k, s2, released, x_max);
-          return py::make_tuple(r, released);
+          double q = 0.0, released = 0.0, x_max = 0.0;
+          const double r = relax_cubic(k, s2, q, released, x_max);
+          return py::make_tuple(r, q, released);
         },
         py::arg("coefficient"), py::arg("strain_squared"),
         "The kernels' exact cubic creep update of one strain component (bond.hpp): (ratio e / e_tr, "
-        "released = e_tr^2 - e^2) for x = coefficient * strain_squared.");
+        "crept fraction 1 - e / e_tr, released = e_tr^2 - e^2) for x = coefficient * strain_squared.");
   m.def("grown_neck_radius",
         [](double rb, double R, double rcap, double d) {
           double f = 0.0;

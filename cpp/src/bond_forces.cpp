@@ -39,28 +39,31 @@ inline double pressure_melting_factor(const BondLawParams& p, double sigma_n) {
 }
 
 // One strain component's creep: returns the ratio e / e_tr by which its strain relaxes, and sets
-// `released` = e_tr^2 - e^2. The exact cubic update (cubic: exact_cubic_creep) by relax_cubic of
-// bond.hpp with its coefficient k, gathering x into x_max; any other law or integrator by
-// relax_ratio, which needs the trial and previous stresses M e_tr and M e_old.
+// q = 1 - e / e_tr and `released` = e_tr^2 - e^2. The exact cubic update (cubic:
+// exact_cubic_creep) by relax_cubic of bond.hpp with its coefficient k, gathering x into x_max;
+// any other law or integrator by relax_ratio, which needs the trial and previous stresses M e_tr
+// and M e_old.
 inline double relax_strain(const BondLawParams& p, bool cubic, double M, double coef, double k, double dtp,
-                           double e_tr, double e_old, double& released, double& x_max) {
+                           double e_tr, double e_old, double& q, double& released, double& x_max) {
   const double s2 = e_tr * e_tr;
-  if (cubic) return relax_cubic(k, s2, released, x_max);
+  if (cubic) return relax_cubic(k, s2, q, released, x_max);
   const double r = relax_ratio(p.ice, p.integrator, M, coef, dtp, M * e_tr, M * e_old);
   const double e = e_tr * r;
+  q = 1.0 - r;
   released = s2 - e * e;
   return r;
 }
 
-// The same for a vector strain (shear, bending): its length relaxes, its direction stays. The
-// exact cubic update needs only the squared length; the length itself (a root) only the others.
+// The same for a vector strain (shear, bending): its length relaxes, its direction stays; returns
+// the released e_tr^2 - e^2 of its length. The exact cubic update needs only the squared length;
+// the length itself (a root) only the others.
 inline double relax_vector(const BondLawParams& p, bool cubic, double M, double coef, double k, double dtp,
                            Vec3& strain, const Vec3& strain_old, double& x_max) {
   const double g2 = strain.squaredNorm();
-  double released = 0.0;
+  double released = 0.0, q;
   double r;
   if (cubic) {
-    r = relax_cubic(k, g2, released, x_max);
+    r = relax_cubic(k, g2, q, released, x_max);
   } else {
     if (g2 == 0.0) return 0.0;
     const double g_tr = std::sqrt(g2);
@@ -348,7 +351,8 @@ void System::bond_forces_() {
         b.gam_b += (wrel - wn * n) * peripheral;
       }
       const double eps_old = b.eps_n;
-      b.eps_n = (dist - L0) * inv_L0 - b.vp_n;
+      const double e_total = (dist - L0) * inv_L0;
+      b.eps_n = e_total - b.vp_n;
 
       // creep (eq. 12), then neck growth by pressure sintering (eq. 16). Each component relaxes
       // its strain by the ratio sigma / s_tr; the released energy 0.5 (s_tr^2 - s^2) / M is
@@ -359,14 +363,15 @@ void System::bond_forces_() {
         const double Cu = p.creep_uniaxial * fpm, Cs = p.creep_shear * fpm;
         const double ku = k_uniaxial * fpm, ks = k_shear * fpm;
         const double e_tr = b.eps_n;
-        double released;
-        b.eps_n = e_tr * relax_strain(p, cubic, E, Cu, ku, dtp_creep, e_tr, eps_old, released, acc.x_max);
-        const double dvp = e_tr - b.eps_n;
+        double q, released;
+        relax_strain(p, cubic, E, Cu, ku, dtp_creep, e_tr, eps_old, q, released, acc.x_max);
+        const double dvp = e_tr * q;  // the creep increment, to every digit (relax_cubic)
         b.vp_n += dvp;
+        b.eps_n = e_total - b.vp_n;  // as the next step forms it: no jump where creep pauses
         double w = 0.5 * E * released * A * L0;
         w += 0.5 * G * relax_vector(p, cubic, G, Cs, ks, dtp_creep, b.gam_s, gs_old, acc.x_max) * A * L0;
         if (p.rotation) {
-          b.gam_t *= relax_strain(p, cubic, G, Cs, ks, dtp_creep, b.gam_t, gt_old, released, acc.x_max);
+          b.gam_t *= relax_strain(p, cubic, G, Cs, ks, dtp_creep, b.gam_t, gt_old, q, released, acc.x_max);
           w += 0.5 * G * released * bond_polar_over_r2(rb) * L0;
           w += 0.5 * E * relax_vector(p, cubic, E, Cu, ku, dtp_creep, b.gam_b, gb_old, acc.x_max) *
                bond_inertia_over_r2(rb) * L0;

@@ -174,17 +174,20 @@ inline V area(V r) { return kPi * r * r; }
 
 // relax_cubic of bond.hpp (k = 2 M^3 C dt, s2 = e_tr^2): the series where it is exact, the
 // division and square root only when a lane needs them; x_max gathers the largest x lane by lane.
-// A zero strain needs no select: x = 0 gives the ratio 1 and released +0.0, the scalar values.
-inline V relax_cubic(V k, V s2, V& released, V& x_max) {
+// A zero strain needs no select: x = 0 gives the ratio 1 and q and released +0.0, the scalar values.
+inline V relax_cubic(V k, V s2, V& q, V& released, V& x_max) {
   const V x = k * s2;
   x_max = sel(x > x_max, x, x_max);
   const Mask series = x < kRelaxSeriesLimit;
-  const V r = 1.0 - x * (0.5 - x * (0.375 - x * 0.3125));
-  released = s2 * (x * (r * r));
-  if (!any(~series)) return r;
-  const V r_root = 1.0 / vsqrt(1.0 + x);
-  released = sel(series, released, s2 * (1.0 - r_root * r_root));
-  return sel(series, r, r_root);
+  q = x * (0.5 - x * (0.375 - x * (0.3125 - x * 0.2734375)));
+  V r = 1.0 - q;
+  if (any(~series)) {
+    const V r_root = 1.0 / vsqrt(1.0 + x);
+    r = sel(series, r, r_root);
+    q = sel(series, q, 1.0 - r_root);
+  }
+  released = s2 * (q * (2.0 - q));
+  return r;
 }
 
 // rotate_strains_into_plane of bond.hpp: the series in every lane, rotate_into_plane's division
@@ -306,7 +309,8 @@ BondKernelSums SNOWDEM_SIMD_NAME(const BondKernelArgs& a, std::size_t begin, std
     const V peripheral = dt * rb * inv_L0;
     gam_t = gam_t + wn * peripheral;
     gam_b = add(gam_b, mul(sub(wrel, mul(wn, n)), peripheral));
-    eps_n = (dist - L0) * inv_L0 - vp_n;
+    const V e_total = (dist - L0) * inv_L0;
+    eps_n = e_total - vp_n;
 
     // ---- creep (eq. 12), with the pressure-melting factor of a compressed neck; with multi-rate
     // creep not in the steps between creep updates
@@ -331,16 +335,17 @@ BondKernelSums SNOWDEM_SIMD_NAME(const BondKernelArgs& a, std::size_t begin, std
       }
       const V ku = a.k_uniaxial * fpm, ks = a.k_shear * fpm;
       const V e_tr = eps_n;
-      V released;
-      eps_n = e_tr * relax_cubic(ku, e_tr * e_tr, released, x_block);
-      const V dvp = e_tr - eps_n;
+      V q, released;
+      relax_cubic(ku, e_tr * e_tr, q, released, x_block);
+      const V dvp = e_tr * q;
       vp_n = vp_n + dvp;
+      eps_n = e_total - vp_n;
       w = 0.5 * E * released * A * L0;
-      gam_s = mul(gam_s, relax_cubic(ks, sqnorm(gam_s), released, x_block));
+      gam_s = mul(gam_s, relax_cubic(ks, sqnorm(gam_s), q, released, x_block));
       w = w + 0.5 * G * released * A * L0;
-      gam_t = gam_t * relax_cubic(ks, gam_t * gam_t, released, x_block);
+      gam_t = gam_t * relax_cubic(ks, gam_t * gam_t, q, released, x_block);
       w = w + 0.5 * G * released * (0.5 * A) * L0;
-      gam_b = mul(gam_b, relax_cubic(ku, sqnorm(gam_b), released, x_block));
+      gam_b = mul(gam_b, relax_cubic(ku, sqnorm(gam_b), q, released, x_block));
       w = w + 0.5 * E * released * (0.25 * A) * L0;
       if (a.growth) {  // neck growth by pressure sintering (eq. 16)
         const V R = cap;

@@ -165,37 +165,43 @@ inline void rotate_strains_into_plane(Vec3& s, Vec3& b, const Vec3& n) {
   if (lb2 != 0.0) b = restored(ub, lb2, yb);
 }
 
-// sigma / s_tr of the exact update with n = 3, (1 + x)^(-1/2) with x = 2 M coef dt |s_tr|^2.
-// Below x = 1e-4 (the usual step: creep is slow against the grain vibration) the series to x^3
-// is exact to round-off (the next term, 35/128 x^4 <= 2.7e-17, is below half an ulp) and saves
-// a division and a square root per component; the vectorised kernel repeats it lane by lane.
+// sigma / s_tr of the exact update with n = 3, r = (1 + x)^(-1/2) with x = 2 M coef dt |s_tr|^2,
+// and q = 1 - r, the fraction of the strain that creeps. Below x = 1e-4 (the usual step: creep is
+// slow against the grain vibration) q is its series x/2 - 3/8 x^2 + 5/16 x^3 - 35/128 x^4 (the
+// next term is below 5e-17 of q) and r = 1 - q, which saves a division and a square root per
+// component; above it q = 1 - r (relative error below 1e-16 / x). The vectorised kernels repeat
+// it lane by lane.
+inline double relax_ratio_cubic(double x, double& q) {
+  if (x < simd::kRelaxSeriesLimit) {
+    q = x * (0.5 - x * (0.375 - x * (0.3125 - x * 0.2734375)));
+    return 1.0 - q;
+  }
+  const double r = 1.0 / std::sqrt(1.0 + x);
+  q = 1.0 - r;
+  return r;
+}
 inline double relax_ratio_cubic(double x) {
-  if (x < simd::kRelaxSeriesLimit) return 1.0 - x * (0.5 - x * (0.375 - x * 0.3125));
-  return 1.0 / std::sqrt(1.0 + x);
+  double q;
+  return relax_ratio_cubic(x, q);
 }
 
 // The kernels' form of the exact cubic update, for a strain component e (a vector strain: its
 // length) with s2 = e^2: x = k s2 with k = cubic_creep_coefficient(M, coef, dt) = 2 M^3 coef dt
 // (cubic_creep_step with s_tr = M e, equal up to rounding), formed once per bond and step, so no
 // component needs its stress -- nor a vector its length, whose square root was two of the creep
-// update's four roots. Returns the ratio r = e / e_tr; `released` gets s2 (1 - r^2), the factor
-// of the energy density 0.5 M s2 (1 - r^2) the step releases, written s2 x r^2 (1 - r^2 =
-// x / (1 + x) = x r^2): the difference s2 - (r e)^2 of before lost all digits but log10(1 / x)
-// of them to cancellation (6 of 16 at x = 1e-10, a usual step). Where x is above the series'
-// limit the difference is kept (x r^2 would be inf x 0 for an overflowing x). x_max gathers x.
+// update's four roots. Returns the ratio r = e / e_tr and sets q = 1 - r (relax_ratio_cubic) and
+// `released` = s2 (1 - r^2) = s2 q (2 - q), the factor of the energy density 0.5 M s2 (1 - r^2)
+// the step releases. Where q is the series, the creep increment e_tr q and released keep every
+// digit: e_tr - r e_tr and s2 - (r e_tr)^2 of before kept only log10(1 / x) of them (6 of 16 at
+// x = 1e-10, a usual step). x_max gathers x.
 inline double cubic_creep_coefficient(double M, double coef, double dt_phys) {
   return 2.0 * M * M * M * dt_phys * coef;
 }
-inline double relax_cubic(double k, double s2, double& released, double& x_max) {
+inline double relax_cubic(double k, double s2, double& q, double& released, double& x_max) {
   const double x = k * s2;
   if (x > x_max) x_max = x;
-  if (x < simd::kRelaxSeriesLimit) {
-    const double r = 1.0 - x * (0.5 - x * (0.375 - x * 0.3125));
-    released = s2 * (x * (r * r));
-    return r;
-  }
-  const double r = 1.0 / std::sqrt(1.0 + x);
-  released = s2 * (1.0 - r * r);
+  const double r = relax_ratio_cubic(x, q);
+  released = s2 * (q * (2.0 - q));
   return r;
 }
 
@@ -204,9 +210,9 @@ inline double relax_cubic(double k, double s2, double& released, double& x_max) 
 // r_new = sqrt(R^2 - h_new^2), capped at r_cap. Written r_new = r_b sqrt(1 + z) with
 // z = -d (h + h_new) / r_b^2 (as R^2 - h_new^2 = r_b^2 + h^2 - h_new^2), and below
 // kGrowthSeriesLimit (the usual update) sqrt(1 + z) - 1 = g = z/2 - z^2/8 + z^3/16 (the next term,
-// 5/128 z^4, is below 4e-18): one root, for h, and one division, side by side, where the form
-// before took two roots and a division one after the other (its largest stall in the kernel's
-// profile). It is also closer: r_b + r_b g keeps the increment to the rounding of r_b itself,
+// 5/128 z^4, is below 4e-18 of r_b, under the rounding of r_new): one root, for h, and one
+// division, side by side, where the form before took two roots and a division one after the
+// other (its largest stall in the kernel's profile). It is also closer: r_b + r_b g keeps the increment to the rounding of r_b itself,
 // where h + d and R^2 - h_new^2 each rounded at the scale of h and R^2. (An update that grows
 // r_b by less than half its last bit -- real-time creep, d ~ 1e-20 m -- is lost either way.)
 // h_new <= 0 (the cap flattened through) gives R. Returns r_new; f gets r_new / r_b, the factor
