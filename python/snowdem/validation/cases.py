@@ -171,7 +171,8 @@ class TransitionalSoftening(Case):
     temperatures = (-4.0, -10.0, -16.0)
     known_deviation = ("quick level, calibrated neck creep (F = 1000, docs/physics.md): no collapse at 4e-4 1/s; "
                        "-4 and -10 C ductile without softening (at 99-100 % of their 97 and 140 kPa peaks at 8 % "
-                       "strain), -16 C brittle (a 115 kPa peak, 66 % of it at 8 %); with the sample of the builds before 1e58cbe all three "
+                       "strain), -16 C brittle (a 115 kPa peak, 78 % of it at 8 %; 66 % before the bonds were listed by grain "
+                       "and session 15's creep rounding); with the sample of the builds before 1e58cbe all three "
                        "stayed at 96-99 % (-16 C with small drops), and to 15 % that sample kept "
                        "hardening (145, 161 kPa at -4, -10 C). Full level (paper sample, 15 %): -4 C ductile and "
                        "hardening (40 kPa at 2 %, 120 kPa at 15 %), -10 and -16 C brittle (peaks 83 and 71 kPa "
@@ -344,7 +345,8 @@ class ConfinedThresholdDensity(Case):
     finding = "the threshold density of a confined test at 4 1/s lies in 420-460 kg/m3 (initial density 408)"
     tolerance = ("inside the measured range: the paper's back-projection of the continuous part of the curve "
                  "(snowdem.analysis.threshold_density)")
-    known_deviation = ("quick level: 553 kg/m3, 93 above the range (545 and 563 with the samples of earlier builds); full "
+    known_deviation = ("quick level: 535 kg/m3, 75 above the range (553 before the bonds were listed by grain and the creep "
+                       "update's rounding of session 15; 545 and 563 with the samples of earlier builds); full "
                        "level (the paper's 408 sample, 2,139 grains): 536 kg/m3, 76 above -- so not an artefact "
                        "of the small mould. On the paper sample the bonded skeleton collapses from 98 kPa at 0.1 % "
                        "strain, the stress stays near zero up to 13 % strain, then rises with a last drop at 23 % "
@@ -508,10 +510,12 @@ class ConfinedTemperature(Case):
     temperatures = (-4.0, -16.0)
     in_default_tests = True
     known_deviation = ("quick level, mean of 4 samples: the gradient rises with strain at both temperatures (20-30 % "
-                       "over 10-20 %: x1.09 at -4 C, x1.05 at -16 C), with no split at -10 C; sample by sample the "
-                       "scatter is larger than the effect sought (-4 C: 0.88, 1.71, 0.91, 0.88; -16 C: 1.00, 0.98, "
-                       "0.88, 1.32; one sample, seed 1, gave 1.15 / 1.09 before commit 1e58cbe and "
-                       "0.88 / 1.00 after it, from its change of rounding alone). "
+                       "over 10-20 %: x1.23 at -4 C, x1.24 at -16 C), with no split at -10 C; sample by sample the "
+                       "scatter is larger than the effect sought (-4 C: 1.22, 1.24, 1.24, 1.23; -16 C: 1.49, 1.03, "
+                       "1.57, 0.89), and changes of rounding alone move it: x1.09 / x1.05 (samples 0.88-1.71 / "
+                       "0.88-1.32) before the bonds were listed by grain (session 14), x1.25 / x1.18 after it, the "
+                       "numbers above since the creep update's rounding of session 15; one sample, seed 1, gave "
+                       "1.15 / 1.09 before commit 1e58cbe and 0.88 / 1.00 after it. "
                        "Likely cause: past the yield point the stress is carried by grain contacts, whose laws "
                        "depend on temperature only through hardness and friction and do not creep; the paper "
                        "ascribes the split to creep at the micro-scale. Full level (paper's 511 sample): x1.82 at "
