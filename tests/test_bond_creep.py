@@ -223,10 +223,10 @@ def test_pressure_melting_speeds_creep_as_the_warmer_ice(temperature_c, strain):
     # a compressed neck creeps with C(T) exp(Q/R (1/T - 1/T_eff)), T_eff = T + (dT_m/dp) |sigma|
     # kept 1 mK below the melting point; none in tension. Q of the regime (60 / 139 kJ/mol below /
     # above -10 C, ice.hpp). The factor is read back from one step of a held pair: its creep work
-    # 0.5 sigma^2 / E x / (1 + x) A L gives the step's x = 2 E C f dt sigma^2. The cases: the series
-    # in u = dT / T (-20 C, 0.9 MPa; -0.5 C, 0.9 MPa), the difference of reciprocals (-20 C, 4.6 MPa)
-    # and the cap (-0.5 C, 7.2 MPa: 0.53 K warmer). Tolerance: the factor's own series below
-    # x_pm = 0.02 is exact to x_pm^5 / 120 (2.7e-11).
+    # 0.5 sigma^2 / E x / (1 + x) A L gives the step's x = 2 E C f dt sigma^2. The cases: the
+    # factor's series (-20 C, 0.9 MPa: exponent 7.7e-3; -0.5 C, 0.9 MPa: 1.5e-2), its exp (-20 C,
+    # 4.6 MPa: 3.8e-2) and the cap (-0.5 C, 7.2 MPa, 0.53 K warmer: 0.11). Tolerance: the series
+    # below an exponent of 0.02 is exact to its fifth power / 120 (2.7e-11).
     phys = {"creep": True, "fracture": False, "sintering_growth": False, "pressure_melting": True}
     s = _held_pair(strain, temperature_c, physics=phys)
     E, C = sd.ice.youngs_modulus(temperature_c), sd.ice.neck_creep_rate(1.0, temperature_c)

@@ -95,6 +95,9 @@ def test_box_geometry():
     ({"height": 0.01}, "height"), ({"geometry": "sphere"}, "geometry"), ({"coordination": 12.0}, "coordination"),
     ({"bond_ratio": 1.5}, "bond_ratio"), ({"seed": -1}, "seed"), ({"temperature_c": 3.0}, "temperature_c"),
     ({"radius_min": 3e-3, "radius_max": 2e-3}, "radius_max"),
+    # grains so small that their volume underflows to zero (found by the thorough fuzz campaign:
+    # a ZeroDivisionError before)
+    ({"radius_min": 1e-110, "radius_max": 1e-110}, "radius_min"), ({"radius_min": 1e-100, "radius_max": 2e-100}, "radius_min"),
 ])
 def test_invalid_specs_refused_before_work(kwargs, match):
     with pytest.raises(ValueError, match=match):

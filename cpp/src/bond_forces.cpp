@@ -356,7 +356,7 @@ void System::bond_forces_() {
 
       // creep (eq. 12), then neck growth by pressure sintering (eq. 16). Each component relaxes
       // its strain by the ratio sigma / s_tr; the released energy 0.5 (s_tr^2 - s^2) / M is
-      // written 0.5 M (e_tr^2 - e^2), so no division by a modulus is left.
+      // written 0.5 M (e_tr^2 - e^2) (relax_strain), so no division by a modulus is left.
       if (p.creep && creep_now) {
         const double A = bond_area(rb);
         const double fpm = pressure_melting_factor(p, E * b.eps_n);

@@ -114,7 +114,9 @@ class SampleSpec:
         return 4.0 / 3.0 * math.pi * m3
 
     def expected_grains(self):
-        n = self.density * self.volume / (ICE_DENSITY * self.mean_grain_volume())
+        # a grain volume that underflows to zero (radii below about 1e-100 m) means no finite count
+        grain_mass = ICE_DENSITY * self.mean_grain_volume()
+        n = self.density * self.volume / grain_mass if grain_mass > 0 else math.inf
         if not math.isfinite(n):
             raise ValueError(f"the mould of this SampleSpec would hold {n} grains: check its sizes "
                              f"(radius_min = {self.radius_min}, radius = {self.radius}, height = {self.height} m)")

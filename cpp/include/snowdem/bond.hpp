@@ -212,9 +212,10 @@ inline double relax_cubic(double k, double s2, double& q, double& released, doub
 // kGrowthSeriesLimit (the usual update) sqrt(1 + z) - 1 = g = z/2 - z^2/8 + z^3/16 (the next term,
 // 5/128 z^4, is below 4e-18 of r_b, under the rounding of r_new): one root, for h, and one
 // division, side by side, where the form before took two roots and a division one after the
-// other (its largest stall in the kernel's profile). It is also closer: r_b + r_b g keeps the increment to the rounding of r_b itself,
-// where h + d and R^2 - h_new^2 each rounded at the scale of h and R^2. (An update that grows
-// r_b by less than half its last bit -- real-time creep, d ~ 1e-20 m -- is lost either way.)
+// other (its largest stall in the kernel's profile). It is also closer: r_b + r_b g keeps the
+// increment to the rounding of r_b itself, where h + d and R^2 - h_new^2 each rounded at the
+// scale of h and R^2. (An update that grows r_b by less than half its last bit -- real-time
+// creep, d ~ 1e-20 m -- is lost either way.)
 // h_new <= 0 (the cap flattened through) gives R. Returns r_new; f gets r_new / r_b, the factor
 // of the peripheral strains. The vectorised kernels repeat this lane by lane.
 inline double grown_neck_radius(double rb, double R, double rcap, double d, double& f) {
