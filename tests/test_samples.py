@@ -175,3 +175,34 @@ def test_presets_exist():
     assert sd.preset("paper_408").expected_grains() > 1500
     with pytest.raises(ValueError, match="preset"):
         sd.preset("nope")
+
+
+def test_with_bonds_by_grain_lists_a_hand_made_sample_and_maps_its_bonds_back():
+    # a hand-made sample with its bonds in random order: listed by grain, the same run to round-off
+    # (the gather's summation order changes), each bond found again through the order returned
+    from bonded import cube_packing
+
+    pos, radii, bonds = cube_packing(n_side=4)
+    shuffled = bonds[np.random.default_rng(7).permutation(len(bonds))]
+    shuffled = shuffled[:, ::-1].copy()  # second grain first: kept as given
+    assert not _listed_by_grain(shuffled)
+    given = sd.Sample(pos, radii, shuffled, np.linspace(1.0e-3, 1.2e-3, len(shuffled)))
+    listed, order = given.with_bonds_by_grain()
+    b = np.asarray(listed.bonds)
+    assert np.array_equal(np.lexsort((b[:, 1], b[:, 0])), np.arange(len(b)))
+    assert np.array_equal(b, shuffled[order]) and np.array_equal(listed.bond_radii, given.bond_radii[order])
+    runs = []
+    for sample in (given, listed):  # squeezed by a plate at 2 m/s: stresses of MPa within the run
+        system = sd.System(sample, temperature_c=-5, dt=4e-7, time_scale=1e3)
+        system.add_plate((0, 0, (pos[:, 2] - radii).min()), (0, 0, 1))
+        top = system.add_plate((0, 0, (pos[:, 2] + radii).max()), (0, 0, -1))
+        system.set_wall_velocity(top, (0, 0, -2.0))
+        system.run(600)
+        runs.append(system)
+    a, s = runs
+    assert np.allclose(a.positions, s.positions, rtol=0, atol=1e-12 * np.abs(a.positions).max())
+    sig_given, sig_listed = a.bond_arrays()["normal_stress"], s.bond_arrays()["normal_stress"]
+    assert np.abs(sig_given).max() > 1e5  # loaded
+    back = np.argsort(order)
+    assert np.allclose(sig_listed[back], sig_given, rtol=0, atol=1e-9 * np.abs(sig_given).max())
+    assert not np.allclose(sig_listed, sig_given, rtol=0, atol=1e-3 * np.abs(sig_given).max())  # the map matters

@@ -309,11 +309,6 @@ def generate_sample(spec=None, *, progress=False, threads=0, **overrides):
     if spec.sintering_age > 0:
         t_c = spec.temperature_c if spec.sintering_temperature_c is None else spec.sintering_temperature_c
         bonds, neck = _age_bonds(pos, radii, bonds, neck, spec.sintering_age, t_c)
-    # listed by first grain, then second: the bond kernel's blocks then share grains, and each
-    # thread's bonds are the ones its own grains gather (listed by gap, as chosen, a paper-size
-    # sample ran no faster on two threads than on one; sorted, x1.41: benchmarks/README.md, session 14)
-    by_grain = np.lexsort((bonds[:, 1], bonds[:, 0])) if len(bonds) else np.zeros(0, np.int64)
-    bonds, neck = bonds[by_grain], neck[by_grain]
     if spec.geometry == "cylinder":
         mould = {"geometry": "cylinder", "centre_x": 0.0, "centre_y": 0.0, "radius": spec.radius,
                  "z_min": 0.0, "z_max": spec.height}
@@ -324,6 +319,10 @@ def generate_sample(spec=None, *, progress=False, threads=0, **overrides):
     sample = Sample(pos, radii, bonds if len(bonds) else None, neck if len(bonds) else None, spec=spec,
                     mould=mould, info={"generation": record, "version": _core.__version__,
                                        "provenance": provenance(threads_used=dep.threads)})
+    # listed by first grain, then second: the bond kernel's blocks then share grains, and each
+    # thread's bonds are the ones its own grains gather (listed by gap, as chosen, a paper-size
+    # sample ran no faster on two threads than on one; sorted, x1.41: benchmarks/README.md, session 14)
+    sample = sample.with_bonds_by_grain()[0]
     sample.info.update({"density": sample.density(), "coordination": sample.coordination(),
                         "bond_ratio": sample.bond_ratio()})
     say(f"done in {record['wall_time_s']:.1f} s: density {sample.info['density']:.1f} kg/m^3, "

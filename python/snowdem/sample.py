@@ -189,6 +189,19 @@ class Sample(_core.Sample):
         return Sample(self.positions, self.radii, bonds, bond_radii, spec=self.spec, mould=self.mould,
                       info={**self.info, **(info or {})})
 
+    def with_bonds_by_grain(self):
+        """The same sample with its bonds listed by grain (first grain, then second), and the order:
+        bond k of the new sample is bond order[k] of this one (so ``outputs[np.argsort(order)]``
+        gives a run's per-bond outputs in this sample's order). The engine keeps a sample's bond
+        order as its memory layout; listed by grain, a paper-size sample ran x1.41 faster on two
+        threads than on one, listed at random no faster (docs/samples.md, step 7).
+        `generate_sample` lists its bonds so already; each bond keeps its two grains as given."""
+        if not self.n_bonds:
+            return self, np.zeros(0, np.int64)
+        b = np.asarray(self.bonds)
+        order = np.lexsort((b[:, 1], b[:, 0]))
+        return self.with_bonds(b[order], np.asarray(self.bond_radii)[order]), order
+
     def save(self, path):
         from .store import save_sample
         save_sample(self, path)
