@@ -65,7 +65,13 @@ def squeezed(pos, radii, bonds, speed, rb_ratio=0.5, friction=0.2, **system_opti
     """A bonded packing between a floor and a top plate that moves down at `speed` (m/s), its bonds'
     neck radii rb_ratio x the smallest grain radius: the System and the top plate."""
     sample = sd.Sample(pos, radii, bonds=bonds, bond_radii=np.full(len(bonds), rb_ratio * radii.min()))
+    return squeezed_sample(sample, speed, friction, **system_options)
+
+
+def squeezed_sample(sample, speed, friction=0.2, **system_options):
+    """squeezed() for a Sample as it is: the System and the top plate."""
     system = sd.System(sample, **system_options)
+    pos, radii = np.asarray(sample.positions), np.asarray(sample.radii)
     zlo, zhi = (pos[:, 2] - radii).min(), (pos[:, 2] + radii).max()
     system.add_plate((0, 0, zlo), (0, 0, 1), friction=friction)
     top = system.add_plate((0, 0, zhi), (0, 0, -1), friction=friction)

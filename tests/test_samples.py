@@ -70,9 +70,14 @@ def test_same_seed_same_sample_bit_for_bit():
     assert not np.array_equal(a.positions[: min(a.n_grains, c.n_grains)], c.positions[: min(a.n_grains, c.n_grains)])
 
 
-def _listed_by_grain(bonds):
+def _in_grain_order(bonds):
     b = np.asarray(bonds)
-    return bool(np.all(b[:, 0] < b[:, 1]) and np.array_equal(np.lexsort((b[:, 1], b[:, 0])), np.arange(len(b))))
+    return bool(np.array_equal(np.lexsort((b[:, 1], b[:, 0])), np.arange(len(b))))
+
+
+def _listed_by_grain(bonds):  # as generate_sample lists them: first grain the lower, in grain order
+    b = np.asarray(bonds)
+    return bool(np.all(b[:, 0] < b[:, 1])) and _in_grain_order(b)
 
 
 def test_bonds_listed_by_grain(samples):
@@ -180,23 +185,19 @@ def test_presets_exist():
 def test_with_bonds_by_grain_lists_a_hand_made_sample_and_maps_its_bonds_back():
     # a hand-made sample with its bonds in random order: listed by grain, the same run to round-off
     # (the gather's summation order changes), each bond found again through the order returned
-    from bonded import cube_packing
+    from bonded import cube_packing, squeezed_sample
 
     pos, radii, bonds = cube_packing(n_side=4)
     shuffled = bonds[np.random.default_rng(7).permutation(len(bonds))]
     shuffled = shuffled[:, ::-1].copy()  # second grain first: kept as given
-    assert not _listed_by_grain(shuffled)
+    assert not _in_grain_order(shuffled)
     given = sd.Sample(pos, radii, shuffled, np.linspace(1.0e-3, 1.2e-3, len(shuffled)))
     listed, order = given.with_bonds_by_grain()
-    b = np.asarray(listed.bonds)
-    assert np.array_equal(np.lexsort((b[:, 1], b[:, 0])), np.arange(len(b)))
-    assert np.array_equal(b, shuffled[order]) and np.array_equal(listed.bond_radii, given.bond_radii[order])
+    assert _in_grain_order(listed.bonds)
+    assert np.array_equal(listed.bonds, shuffled[order]) and np.array_equal(listed.bond_radii, given.bond_radii[order])
     runs = []
     for sample in (given, listed):  # squeezed by a plate at 2 m/s: stresses of MPa within the run
-        system = sd.System(sample, temperature_c=-5, dt=4e-7, time_scale=1e3)
-        system.add_plate((0, 0, (pos[:, 2] - radii).min()), (0, 0, 1))
-        top = system.add_plate((0, 0, (pos[:, 2] + radii).max()), (0, 0, -1))
-        system.set_wall_velocity(top, (0, 0, -2.0))
+        system, _ = squeezed_sample(sample, 2.0, temperature_c=-5, dt=4e-7, time_scale=1e3)
         system.run(600)
         runs.append(system)
     a, s = runs
