@@ -222,6 +222,107 @@ inline void rotate_strains_into_plane(V3& s, V3& b, const V3& n, const bool* liv
   b = sel3(lb2 == 0.0, b, rb);
 }
 
+// A block's head: its lanes, its grains' velocities, its state, the bond's direction and length,
+// its strains turned into the new plane, and the creep factors that need no velocity (pressure
+// melting, the neck's height). Formed one block ahead of the rest (the velocities' part of the
+// strains, the creep update, the forces, the stores): the grains' rows then come from memory and
+// the roots and divisions at the head of every block's dependency chain run while the block
+// before is worked on (x1.13-1.14 of the whole bonded step, measured in-process, session 16;
+// the positions and divisions alone ahead gave x1.05). The arithmetic is the one of a single
+// pass, in the same order, so the results are the same to the bit.
+struct Head {
+  long long kd[W], kk[W], gi[W], gj[W];
+  bool live[W];
+  bool rows, whole;
+  V f0[kFields];
+  V3 n, gam_s, gam_b, vi, vj, wi, wj;
+  V li, lj, e_total, eps_n, fpm, h_grow;
+};
+
+inline void form_head(const BondKernelArgs& a, double inv_T, std::size_t b0, std::size_t begin, std::size_t end,
+                      Head& h) {
+  std::size_t last_grain = 0;
+  for (int l = 0; l < W; ++l) {
+    // lanes outside [begin, end) repeat the range's first or last bond: they compute the same
+    // values from the same inputs (every load comes before every store), so the duplicate
+    // writes agree, and they never touch another thread's bonds
+    const std::size_t k = b0 + l < begin ? begin : b0 + l < end ? b0 + l : end - 1;
+    h.kk[l] = static_cast<long long>(k);
+    h.kd[l] = tile_offset(k);
+    const BondTile& tile = a.tiles[k / kBondTile];
+    const std::size_t lane = k % kBondTile;
+    const std::uint32_t i = tile.pair[lane][0], j = tile.pair[lane][1];
+    h.live[l] = tile.intact[lane][0] != 0;  // broken lanes compute but store nothing
+    h.gi[l] = 3LL * i;
+    h.gj[l] = 3LL * j;
+    // (no std::max: nothing inline from the standard library in these translation units)
+    const std::size_t g = i > j ? i : j;
+    last_grain = g > last_grain ? g : last_grain;
+  }
+  V3 pi, pj;
+#ifdef SNOWDEM_SIMD_ROWS
+  h.rows = last_grain + 1 < a.n_grains;  // a fourth double after every lane's row
+  if (h.rows) {
+    pi = gather3_rows(a.pos, h.gi); pj = gather3_rows(a.pos, h.gj);
+  } else
+#else
+  h.rows = false;
+#endif
+  {
+    pi = gather3(a.pos, h.gi); pj = gather3(a.pos, h.gj);
+  }
+#ifdef SNOWDEM_SIMD_ROWS
+  if (h.rows) {
+    h.vi = gather3_rows(a.vel, h.gi); h.vj = gather3_rows(a.vel, h.gj);
+    h.wi = gather3_rows(a.angvel, h.gi); h.wj = gather3_rows(a.angvel, h.gj);
+  } else
+#endif
+  {
+    h.vi = gather3(a.vel, h.gi); h.vj = gather3(a.vel, h.gj);
+    h.wi = gather3(a.angvel, h.gi); h.wj = gather3(a.angvel, h.gj);
+  }
+  h.whole = b0 >= begin && b0 + W <= end;  // W consecutive bonds of the range
+  double* const state = &a.tiles[0].field[0][0];
+  load_state(state, h.kd, h.whole, h.f0, 0, kFields);
+  const V* f0 = h.f0;
+  const V rb = f0[0], L0 = f0[1], cap = f0[2], vp_n = f0[11], inv_L0 = f0[12], lever = f0[kLeverField];
+  h.gam_s = {f0[4], f0[5], f0[6]};
+  h.gam_b = {f0[8], f0[9], f0[10]};
+
+  const V3 dx = sub(pj, pi);
+  const V dist = vsqrt(sqnorm(dx));
+  const V inv_dist = 1.0 / dist;
+  h.n = {dx.x * inv_dist, dx.y * inv_dist, dx.z * inv_dist};
+  h.li = dist * lever;
+  h.lj = dist - h.li;
+  rotate_strains_into_plane(h.gam_s, h.gam_b, h.n, h.live);
+  h.e_total = (dist - L0) * inv_L0;
+  h.eps_n = h.e_total - vp_n;
+
+  // the pressure-melting factor of a compressed neck, and the neck's height for its growth
+  h.fpm = splat(1.0);
+  if (a.creep_step && a.pressure_melting) {
+    const V sig = a.E * h.eps_n;
+    const double T_max = kIcePointK - 1e-3;
+    V Teff = a.temperature + a.melting_slope * (-sig);
+    Teff = sel(T_max < Teff, splat(T_max), Teff);
+    const V x = a.q_over_r * (inv_T - 1.0 / Teff);
+    const Mask active = sig < 0.0;
+    const Mask series = x < 0.02;
+    const V f = 1.0 + x * (1.0 + x * (0.5 + x * (1.0 / 6.0 + x * (1.0 / 24.0))));
+    h.fpm = sel(active, f, h.fpm);
+    const Mask need_exp = active & ~series;
+    if (any(need_exp))
+      for (int l = 0; l < W; ++l)
+        if (need_exp[l]) h.fpm[l] = std::exp(x[l]);
+  }
+  if (a.creep_step && a.growth) {
+    V h2 = cap * cap - rb * rb;
+    h2 = sel(h2 < 0.0, splat(0.0), h2);
+    h.h_grow = vsqrt(h2);
+  }
+}
+
 }  // namespace
 
 static_assert(kCreepLanes % W == 0, "the creep partial sums split into whole vectors");
@@ -232,85 +333,52 @@ BondKernelSums SNOWDEM_SIMD_NAME(const BondKernelArgs& a, std::size_t begin, std
   V x_max = {};                      // largest creep step of the intact lanes so far
   const double dt = a.dt, E = a.E, G = a.G;
   const double inv_T = 1.0 / a.temperature;
-  const double T_max = kIcePointK - 1e-3;
   if (begin >= end) return {};  // (an empty range has no bond for the lanes to repeat)
   double* const state = &a.tiles[0].field[0][0];
   // Blocks start at multiples of W (whole tiles' parts); a thread's range need not: its first
   // block may start before begin and its last end after end.
-  for (std::size_t b0 = begin / W * W; b0 < end; b0 += W) {
+  Head heads[2];  // this block's and the next one's
+  form_head(a, inv_T, begin / W * W, begin, end, heads[0]);
+  std::size_t turn = 0;
+  for (std::size_t b0 = begin / W * W; b0 < end; b0 += W, turn ^= 1) {
     // the bond tiles a few blocks ahead, line by line: a block's first touch of its tile
     // otherwise waits on memory once the bonds no longer fit in the caches
     if (b0 % kBondTile == 0 && (b0 / kBondTile + kPrefetchTiles + 1) * kBondTile <= end) {
       const char* p = reinterpret_cast<const char*>(a.tiles + b0 / kBondTile + kPrefetchTiles);
       for (std::size_t off = 0; off < sizeof(BondTile); off += 64) __builtin_prefetch(p + off);
     }
-    long long kd[W], kk[W], gi[W], gj[W];
-    bool live[W];
-    std::size_t last_grain = 0;
-    for (int l = 0; l < W; ++l) {
-      // lanes outside [begin, end) repeat the range's first or last bond: they compute the same
-      // values from the same inputs (every load comes before every store), so the duplicate
-      // writes agree, and they never touch another thread's bonds
-      const std::size_t k = b0 + l < begin ? begin : b0 + l < end ? b0 + l : end - 1;
-      kk[l] = static_cast<long long>(k);
-      kd[l] = tile_offset(k);
-      const BondTile& tile = a.tiles[k / kBondTile];
-      const std::size_t lane = k % kBondTile;
-      const std::uint32_t i = tile.pair[lane][0], j = tile.pair[lane][1];
-      live[l] = tile.intact[lane][0] != 0;  // broken lanes compute but store nothing
-      gi[l] = 3LL * i;
-      gj[l] = 3LL * j;
-      // (no std::max: nothing inline from the standard library in these translation units)
-      const std::size_t g = i > j ? i : j;
-      last_grain = g > last_grain ? g : last_grain;
-    }
-#ifdef SNOWDEM_SIMD_ROWS
-    const bool rows = last_grain + 1 < a.n_grains;  // a fourth double after every lane's row
-#endif
-    // ---- loads
-    V3 pi, pj, vi, vj, wi, wj;
-#ifdef SNOWDEM_SIMD_ROWS
-    if (rows) {
-      pi = gather3_rows(a.pos, gi); pj = gather3_rows(a.pos, gj);
-      vi = gather3_rows(a.vel, gi); vj = gather3_rows(a.vel, gj);
-      wi = gather3_rows(a.angvel, gi); wj = gather3_rows(a.angvel, gj);
-    } else
-#endif
-    {
-      pi = gather3(a.pos, gi); pj = gather3(a.pos, gj);
-      vi = gather3(a.vel, gi); vj = gather3(a.vel, gj);
-      wi = gather3(a.angvel, gi); wj = gather3(a.angvel, gj);
-    }
-    const bool whole = b0 >= begin && b0 + W <= end;  // W consecutive bonds of the range
-    V f0[kFields];
-    load_state(state, kd, whole, f0, 0, kFields);
+    const Head& hd = heads[turn];
+    if (b0 + W < end) form_head(a, inv_T, b0 + W, begin, end, heads[turn ^ 1]);
+    const long long* kd = hd.kd;
+    const long long* kk = hd.kk;
+    const long long* gi = hd.gi;
+    const long long* gj = hd.gj;
+    const bool* live = hd.live;
+    const bool whole = hd.whole;
+    const V3 vi = hd.vi, vj = hd.vj, wi = hd.wi, wj = hd.wj;
+    const V* f0 = hd.f0;
     V rb = f0[0];
     const V L0 = f0[1], cap = f0[2];
-    V eps_n = f0[3];
-    V3 gam_s = {f0[4], f0[5], f0[6]};
+    V3 gam_s = hd.gam_s;
     V gam_t = f0[7];
-    V3 gam_b = {f0[8], f0[9], f0[10]};
+    V3 gam_b = hd.gam_b;
     V vp_n = f0[11];
     const V inv_L0 = f0[12];
-    const V sf = f0[kStrengthField], lever = f0[kLeverField];
+    const V sf = f0[kStrengthField];
 
-    // ---- kinematics
-    const V3 dx = sub(pj, pi);
-    const V dist = vsqrt(sqnorm(dx));
-    const V inv_dist = 1.0 / dist;
-    const V3 n = {dx.x * inv_dist, dx.y * inv_dist, dx.z * inv_dist};
-    const V li = dist * lever, lj = dist - li;
+    // ---- kinematics (the rest of them)
+    const V3 n = hd.n;
+    const V li = hd.li, lj = hd.lj;
     const V3 vrel = sub(sub(vj, cross(wj, mul(lj, n))), add(vi, cross(wi, mul(li, n))));
     const V3 vt = sub(vrel, mul(dot(vrel, n), n));
-    rotate_strains_into_plane(gam_s, gam_b, n, live);
     gam_s = add(gam_s, mul(vt, dt * inv_L0));
     const V3 wrel = sub(wj, wi);
     const V wn = dot(wrel, n);
     const V peripheral = dt * rb * inv_L0;
     gam_t = gam_t + wn * peripheral;
     gam_b = add(gam_b, mul(sub(wrel, mul(wn, n)), peripheral));
-    const V e_total = (dist - L0) * inv_L0;
-    eps_n = e_total - vp_n;
+    const V e_total = hd.e_total;
+    V eps_n = hd.eps_n;
 
     // ---- creep (eq. 12), with the pressure-melting factor of a compressed neck; with multi-rate
     // creep not in the steps between creep updates
@@ -318,21 +386,7 @@ BondKernelSums SNOWDEM_SIMD_NAME(const BondKernelArgs& a, std::size_t begin, std
     V x_block = {};    // largest creep step of the block's lanes (broken lanes' are dropped below)
     if (a.creep_step) {
       const V A = area(rb);
-      V fpm = splat(1.0);
-      if (a.pressure_melting) {
-        const V sig = E * eps_n;
-        V Teff = a.temperature + a.melting_slope * (-sig);
-        Teff = sel(T_max < Teff, splat(T_max), Teff);
-        const V x = a.q_over_r * (inv_T - 1.0 / Teff);
-        const Mask active = sig < 0.0;
-        const Mask series = x < 0.02;
-        const V f = 1.0 + x * (1.0 + x * (0.5 + x * (1.0 / 6.0 + x * (1.0 / 24.0))));
-        fpm = sel(active, f, fpm);
-        const Mask need_exp = active & ~series;
-        if (any(need_exp))
-          for (int l = 0; l < W; ++l)
-            if (need_exp[l]) fpm[l] = std::exp(x[l]);
-      }
+      const V fpm = hd.fpm;
       const V ku = a.k_uniaxial * fpm, ks = a.k_shear * fpm;
       const V e_tr = eps_n;
       V q, released;
@@ -352,9 +406,7 @@ BondKernelSums SNOWDEM_SIMD_NAME(const BondKernelArgs& a, std::size_t begin, std
         const V rcap = a.max_radius_ratio * R;
         const Mask grow = (dvp < 0.0) & (rb < rcap);
         if (any(grow)) {  // grown_neck_radius of bond.hpp: the series, the rest lane by lane
-          V h2 = R * R - rb * rb;
-          h2 = sel(h2 < 0.0, splat(0.0), h2);
-          const V h = vsqrt(h2);
+          const V h = hd.h_grow;
           const V d = dvp * L0 * a.growth_factor;
           const V h_new = h + d;
           const V z = -d * (h + h_new) / (rb * rb);
