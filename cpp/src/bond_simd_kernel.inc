@@ -21,6 +21,10 @@ namespace simd {
 namespace {
 
 constexpr int W = SNOWDEM_SIMD_W;
+// Form each block's head one block ahead (Head below): faster with 8 lanes, slower with 4 (their
+// blocks are short, so the processor presumably overlaps them by itself; measured in-process,
+// session 16)
+constexpr bool kHeadAhead = W >= 8;
 typedef double V __attribute__((vector_size(8 * W)));
 typedef long long Mask __attribute__((vector_size(8 * W)));  // lane masks: -1 true, 0 false
 
@@ -227,9 +231,11 @@ inline void rotate_strains_into_plane(V3& s, V3& b, const V3& n, const bool* liv
 // melting, the neck's height). Formed one block ahead of the rest (the velocities' part of the
 // strains, the creep update, the forces, the stores): the grains' rows then come from memory and
 // the roots and divisions at the head of every block's dependency chain run while the block
-// before is worked on (x1.13-1.14 of the whole bonded step, measured in-process, session 16;
-// the positions and divisions alone ahead gave x1.05). The arithmetic is the one of a single
-// pass, in the same order, so the results are the same to the bit.
+// before is worked on (x1.13-1.14 of the whole bonded step with 8 lanes, measured in-process,
+// session 16; the positions and divisions alone ahead gave x1.05). With 4 lanes the head is formed
+// at the start of its own block (kHeadAhead): ahead it cost x0.93-0.98 there, in place it gave
+// x1.03-1.09 over the loads spread through the block. The arithmetic is the one of a single pass,
+// in the same order, so the results are the same to the bit.
 struct Head {
   long long kd[W], kk[W], gi[W], gj[W];
   bool live[W];
@@ -337,10 +343,10 @@ BondKernelSums SNOWDEM_SIMD_NAME(const BondKernelArgs& a, std::size_t begin, std
   double* const state = &a.tiles[0].field[0][0];
   // Blocks start at multiples of W (whole tiles' parts); a thread's range need not: its first
   // block may start before begin and its last end after end.
-  Head heads[2];  // this block's and the next one's
-  form_head(a, inv_T, begin / W * W, begin, end, heads[0]);
+  Head heads[2];  // this block's and the next one's (only [0] without kHeadAhead)
+  if (kHeadAhead) form_head(a, inv_T, begin / W * W, begin, end, heads[0]);
   std::size_t turn = 0;
-  for (std::size_t b0 = begin / W * W; b0 < end; b0 += W, turn ^= 1) {
+  for (std::size_t b0 = begin / W * W; b0 < end; b0 += W, turn ^= kHeadAhead ? 1 : 0) {
     // the bond tiles a few blocks ahead, line by line: a block's first touch of its tile
     // otherwise waits on memory once the bonds no longer fit in the caches
     if (b0 % kBondTile == 0 && (b0 / kBondTile + kPrefetchTiles + 1) * kBondTile <= end) {
@@ -348,11 +354,10 @@ BondKernelSums SNOWDEM_SIMD_NAME(const BondKernelArgs& a, std::size_t begin, std
       for (std::size_t off = 0; off < sizeof(BondTile); off += 64) __builtin_prefetch(p + off);
     }
     const Head& hd = heads[turn];
-    if (b0 + W < end) form_head(a, inv_T, b0 + W, begin, end, heads[turn ^ 1]);
+    if (!kHeadAhead) form_head(a, inv_T, b0, begin, end, heads[0]);
+    else if (b0 + W < end) form_head(a, inv_T, b0 + W, begin, end, heads[turn ^ 1]);
     const long long* kd = hd.kd;
     const long long* kk = hd.kk;
-    const long long* gi = hd.gi;
-    const long long* gj = hd.gj;
     const bool* live = hd.live;
     const bool whole = hd.whole;
     const V3 vi = hd.vi, vj = hd.vj, wi = hd.wi, wj = hd.wj;
