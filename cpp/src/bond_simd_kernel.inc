@@ -229,9 +229,9 @@ inline void rotate_strains_into_plane(V3& s, V3& b, const V3& n, const bool* liv
 // A block's head: its lanes, its grains' velocities, its state, the bond's direction and length,
 // its strains turned into the new plane, and the creep factors that need no velocity (pressure
 // melting, the neck's height). Formed one block ahead of the rest (the velocities' part of the
-// strains, the creep update, the forces, the stores): the grains' rows then come from memory and
-// the roots and divisions at the head of every block's dependency chain run while the block
-// before is worked on (x1.13-1.14 of the whole bonded step with 8 lanes, measured in-process,
+// strains, the creep update, the forces, the stores): the grains' rows have a block's time to
+// arrive, and the roots and divisions at the head of every block's dependency chain run while the
+// block before is worked on (x1.11-1.16 of the whole bonded step with 8 lanes, measured in-process,
 // session 16; the positions and divisions alone ahead gave x1.05). With 4 lanes the head is formed
 // at the start of its own block (kHeadAhead): ahead it cost x0.93-0.98 there, in place it gave
 // x1.03-1.09 over the loads spread through the block. The arithmetic is the one of a single pass,
