@@ -34,17 +34,18 @@ find_package(OpenMP COMPONENTS CXX)
 option(SNOWDEM_SIMD_BONDS "Vectorised bond kernels for SSE2, AVX2 and AVX-512, chosen at run time (x86-64, GCC)" ON)
 
 file(GLOB SNOWDEM_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cpp/src/*.cpp)
-list(FILTER SNOWDEM_SOURCES EXCLUDE REGEX "bond_simd_[a-z0-9]+\\.cpp$")
+list(FILTER SNOWDEM_SOURCES EXCLUDE REGEX "bond_simd_[a-z0-9_]+\\.cpp$")
 set(_snowdem_simd OFF)
 if(SNOWDEM_SIMD_BONDS AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
   set(_snowdem_simd ON)
   set(_simd_dir ${CMAKE_CURRENT_SOURCE_DIR}/cpp/src)
-  list(APPEND SNOWDEM_SOURCES ${_simd_dir}/bond_simd_sse2.cpp ${_simd_dir}/bond_simd_avx2.cpp ${_simd_dir}/bond_simd_avx512.cpp)
+  list(APPEND SNOWDEM_SOURCES ${_simd_dir}/bond_simd_sse2.cpp ${_simd_dir}/bond_simd_sse2_ahead.cpp ${_simd_dir}/bond_simd_avx2.cpp
+       ${_simd_dir}/bond_simd_avx512.cpp)
   # Only these files get the wider instruction sets, and they are called only after a CPU check
   # (bond_forces.cpp), so the module still runs on any x86-64. No FMA contraction: the lanes must
   # round like the scalar kernel. Outside LTO, so nothing from them is merged into portable code.
   set(_simd_common -ffp-contract=off -fno-lto)
-  set_source_files_properties(${_simd_dir}/bond_simd_sse2.cpp PROPERTIES COMPILE_OPTIONS "${_simd_common}")
+  set_source_files_properties(${_simd_dir}/bond_simd_sse2.cpp ${_simd_dir}/bond_simd_sse2_ahead.cpp PROPERTIES COMPILE_OPTIONS "${_simd_common}")
   set_source_files_properties(${_simd_dir}/bond_simd_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma;${_simd_common}")
   set_source_files_properties(${_simd_dir}/bond_simd_avx512.cpp PROPERTIES COMPILE_OPTIONS "-mavx512f;-mavx512dq;-mavx512vl;${_simd_common}")
 endif()

@@ -14,7 +14,9 @@ import snowdem as sd
 
 from bonded import CREEP_ONLY, bonded_chain, cube_packing as _packing, squeezed
 
-KERNELS = ("sse2", "avx2", "avx512")
+# sse2-ahead: the SSE2 lanes in the AVX-512 kernel's order of work (each block's head formed one
+# block ahead), so that this path is checked on every x86-64 machine
+KERNELS = ("sse2", "sse2-ahead", "avx2", "avx512")
 
 
 def _run(monkeypatch, kernel, threads=1, steps=600, **options):

@@ -106,7 +106,8 @@ inline double break_bond(const BondLawParams& p, Bond& b, BondHistory& h, BondFa
 
 // The vectorised intact-bond kernel for this CPU (bond_simd.hpp); the environment variable
 // SNOWDEM_BOND_KERNEL = scalar | sse2 | avx2 | avx512, read when a System is built, forces one
-// (or the best the CPU has below it), so that tests can compare them.
+// (or the best the CPU has below it), so that tests can compare them; sse2-ahead (never chosen
+// otherwise) is the SSE2 kernel with the AVX-512 kernel's order of work (kHeadAhead).
 struct KernelChoice {
   System::BondKernelFn fn = nullptr;
   const char* name = "scalar";
@@ -121,6 +122,7 @@ KernelChoice choose_bond_kernel() {
   const char* want = std::getenv("SNOWDEM_BOND_KERNEL");
   const std::string w = want ? want : "auto";
   if (w == "scalar") return c;
+  if (w == "sse2-ahead") return {simd::bond_kernel_sse2_ahead, "sse2-ahead"};
   if ((w == "auto" || w == "avx512") && avx512) return {simd::bond_kernel_avx512, "avx512"};
   if ((w == "auto" || w == "avx512" || w == "avx2") && avx2) return {simd::bond_kernel_avx2, "avx2"};
   return {simd::bond_kernel_sse2, "sse2"};

@@ -23,8 +23,12 @@ namespace {
 constexpr int W = SNOWDEM_SIMD_W;
 // Form each block's head one block ahead (Head below): faster with 8 lanes, slower with 4 (their
 // blocks are short, so the processor presumably overlaps them by itself; measured in-process,
-// session 16)
+// session 16). SNOWDEM_SIMD_HEAD_AHEAD forces it (bond_simd_sse2_ahead.cpp, for the tests).
+#ifdef SNOWDEM_SIMD_HEAD_AHEAD
+constexpr bool kHeadAhead = true;
+#else
 constexpr bool kHeadAhead = W >= 8;
+#endif
 typedef double V __attribute__((vector_size(8 * W)));
 typedef long long Mask __attribute__((vector_size(8 * W)));  // lane masks: -1 true, 0 false
 

@@ -83,6 +83,8 @@ struct BondKernelSums {
 
 // Update the intact bonds among [begin, end). W lanes per instruction: 2 (SSE2), 4 (AVX2), 8 (AVX-512).
 BondKernelSums bond_kernel_sse2(const BondKernelArgs& a, std::size_t begin, std::size_t end);
+// the SSE2 kernel with the head one block ahead (tests only: SNOWDEM_BOND_KERNEL=sse2-ahead)
+BondKernelSums bond_kernel_sse2_ahead(const BondKernelArgs& a, std::size_t begin, std::size_t end);
 BondKernelSums bond_kernel_avx2(const BondKernelArgs& a, std::size_t begin, std::size_t end);
 BondKernelSums bond_kernel_avx512(const BondKernelArgs& a, std::size_t begin, std::size_t end);
 
