@@ -1,0 +1,88 @@
+"""Two OpenMP threads of the bonded peer scene under libgomp's wait settings, on a quiet host or
+beside CPU-bound processes (issue 8; why snowdem sets GOMP_SPINCOUNT on import).
+
+    python benchmarks/peers/spin_contention.py [--steps 1000] [--repeats 5] [--hogs 0]
+        [--grains 20000] [--out results/spin_contention.json]
+
+Each repeat runs every setting once, in its own process (libgomp reads its settings when it is
+loaded): 'snowdem' (the package's own default, GOMP_SPINCOUNT=30000), 'gcc' (libgomp's default,
+300,000 spins; snowdem's default switched off by setting OMP_WAIT_POLICY to nothing), GOMP_SPINCOUNT
+10,000 and 100,000, and OMP_WAIT_POLICY=PASSIVE. With --hogs N, N busy-looping processes run
+beside all of them. Writes the loop times; measures only, asserts nothing.
+"""
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import time
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+
+CHILD = r"""
+import sys, time
+sys.path.insert(0, {here!r})
+import common, snowdem_run
+sc = common.make_packing({grains}, 1, {work!r})
+s = snowdem_run.build(sc, True, 2)
+s.run(50)
+t = time.perf_counter()
+s.run({steps})
+print(time.perf_counter() - t)
+"""
+
+# libgomp takes an empty OMP_WAIT_POLICY as unset (with a warning on stderr), and snowdem then leaves
+# GOMP_SPINCOUNT alone
+SETTINGS = {
+    "snowdem": {},
+    "gcc": {"OMP_WAIT_POLICY": ""},
+    "spin10k": {"GOMP_SPINCOUNT": "10000"},
+    "spin100k": {"GOMP_SPINCOUNT": "100000"},
+    "passive": {"OMP_WAIT_POLICY": "PASSIVE"},
+}
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--steps", type=int, default=1000)
+    ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--hogs", type=int, default=0)
+    ap.add_argument("--grains", type=int, default=20000)
+    ap.add_argument("--out", default=os.path.join(HERE, "..", "results", "spin_contention.json"))
+    args = ap.parse_args()
+    if args.steps < 1 or args.repeats < 1 or args.hogs < 0 or args.grains < 100:
+        ap.error(f"--steps {args.steps}, --repeats {args.repeats}, --hogs {args.hogs}, --grains {args.grains}: "
+                 "steps and repeats must be >= 1, hogs >= 0, grains >= 100")
+    work = os.path.join(HERE, "work")
+    os.makedirs(work, exist_ok=True)
+    child = CHILD.format(here=HERE, grains=args.grains, work=work, steps=args.steps)
+    hogs = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(args.hogs)]
+    times = {k: [] for k in SETTINGS}
+    try:
+        for r in range(args.repeats):
+            for name, extra in SETTINGS.items():
+                env = {k: v for k, v in os.environ.items() if k not in ("OMP_WAIT_POLICY", "GOMP_SPINCOUNT")}
+                env.update(extra, OMP_NUM_THREADS="2")
+                out = subprocess.run([sys.executable, "-c", child], env=env, capture_output=True, text=True,
+                                     timeout=1800, check=True)
+                times[name].append(float(out.stdout.split()[-1]))
+                print(f"repeat {r} {name:9s} {times[name][-1]:.3f} s", flush=True)
+    finally:
+        for h in hogs:
+            h.kill()
+    rows = {k: {"seconds": v, "median_s": statistics.median(v),
+                "particle_steps_per_s": args.grains * args.steps / statistics.median(v)} for k, v in times.items()}
+    for k, row in rows.items():
+        print(f"{k:9s} median {row['median_s']:.3f} s ({row['particle_steps_per_s']:.3e} particle-steps/s), "
+              f"min {min(row['seconds']):.3f} max {max(row['seconds']):.3f}")
+    out = {"written": time.strftime("%Y-%m-%dT%H:%M:%S"), "grains": args.grains, "steps": args.steps,
+           "threads": 2, "hogs": args.hogs, "load_average": os.getloadavg(), "settings": SETTINGS, "rows": rows}
+    os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
+    with open(args.out, "w") as f:
+        json.dump(out, f, indent=1)
+    print(f"written {args.out}")
+
+
+if __name__ == "__main__":
+    main()
