@@ -170,3 +170,11 @@ def physics_check(sc, final_pos, bonded):
 def creep_interval_arg(text):
     """A command-line creep_interval: a number of steps or 'auto'."""
     return text if text == "auto" else int(text)
+
+
+def write_json(path, data):
+    """A benchmark's results as JSON at path (its directory made if missing)."""
+    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+    with open(path, "w") as f:
+        json.dump(data, f, indent=1)
+    print(f"written {path}")

@@ -20,7 +20,6 @@ per-round ratios to the first kernel, and whether each final state is bit-identi
 first kernel's. Measures only; asserts nothing.
 """
 import argparse
-import json
 import os
 import statistics
 import sys
@@ -95,10 +94,7 @@ def main():
            "creep_interval": args.creep_interval, "threads": 1, "load_average": os.getloadavg(),
            "snowdem": {"version": snowdem.__version__, "build": snowdem.build_info, "file": snowdem.__file__},
            "rows": rows}
-    os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
-    with open(args.out, "w") as f:
-        json.dump(out, f, indent=1)
-    print(f"written {args.out}")
+    common.write_json(args.out, out)
 
 
 if __name__ == "__main__":

@@ -11,7 +11,6 @@ loaded): 'snowdem' (the package's own default, GOMP_SPINCOUNT=30000), 'gcc' (lib
 beside all of them. Writes the loop times; measures only, asserts nothing.
 """
 import argparse
-import json
 import os
 import statistics
 import subprocess
@@ -19,6 +18,9 @@ import sys
 import time
 
 HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, HERE)
+
+import common  # noqa: E402
 
 CHILD = r"""
 import sys, time
@@ -78,10 +80,7 @@ def main():
               f"min {min(row['seconds']):.3f} max {max(row['seconds']):.3f}")
     out = {"written": time.strftime("%Y-%m-%dT%H:%M:%S"), "grains": args.grains, "steps": args.steps,
            "threads": 2, "hogs": args.hogs, "load_average": os.getloadavg(), "settings": SETTINGS, "rows": rows}
-    os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
-    with open(args.out, "w") as f:
-        json.dump(out, f, indent=1)
-    print(f"written {args.out}")
+    common.write_json(args.out, out)
 
 
 if __name__ == "__main__":
