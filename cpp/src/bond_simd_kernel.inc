@@ -230,6 +230,17 @@ inline void rotate_strains_into_plane(V3& s, V3& b, const V3& n, const bool* liv
   b = sel3(lb2 == 0.0, b, rb);
 }
 
+// The lanes' grains' 3-vectors: by rows where every lane's row has a double after it (AVX-512),
+// else one by one
+inline V3 grain_rows(const double* base, const long long* off, bool rows) {
+#ifdef SNOWDEM_SIMD_ROWS
+  if (rows) return gather3_rows(base, off);
+#else
+  (void)rows;
+#endif
+  return gather3(base, off);
+}
+
 // A block's head: its lanes, its grains' velocities, its state, the bond's direction and length,
 // its strains turned into the new plane, and the creep factors that need no velocity (pressure
 // melting, the neck's height). Formed one block ahead of the rest (the velocities' part of the
@@ -244,7 +255,7 @@ struct Head {
   long long kd[W], kk[W], gi[W], gj[W];
   bool live[W];
   bool rows, whole;
-  V f0[kFields];
+  V f0[kFields];  // the state as loaded (its strains 4-6 and 8-10 before the turn that gam_s, gam_b hold)
   V3 n, gam_s, gam_b, vi, vj, wi, wj;
   V li, lj, e_total, eps_n, fpm, h_grow;
 };
@@ -269,28 +280,12 @@ inline void form_head(const BondKernelArgs& a, double inv_T, std::size_t b0, std
     const std::size_t g = i > j ? i : j;
     last_grain = g > last_grain ? g : last_grain;
   }
-  V3 pi, pj;
-#ifdef SNOWDEM_SIMD_ROWS
-  h.rows = last_grain + 1 < a.n_grains;  // a fourth double after every lane's row
-  if (h.rows) {
-    pi = gather3_rows(a.pos, h.gi); pj = gather3_rows(a.pos, h.gj);
-  } else
-#else
-  h.rows = false;
-#endif
-  {
-    pi = gather3(a.pos, h.gi); pj = gather3(a.pos, h.gj);
-  }
-#ifdef SNOWDEM_SIMD_ROWS
-  if (h.rows) {
-    h.vi = gather3_rows(a.vel, h.gi); h.vj = gather3_rows(a.vel, h.gj);
-    h.wi = gather3_rows(a.angvel, h.gi); h.wj = gather3_rows(a.angvel, h.gj);
-  } else
-#endif
-  {
-    h.vi = gather3(a.vel, h.gi); h.vj = gather3(a.vel, h.gj);
-    h.wi = gather3(a.angvel, h.gi); h.wj = gather3(a.angvel, h.gj);
-  }
+  h.rows = last_grain + 1 < a.n_grains;  // a fourth double after every lane's row (for grain_rows)
+  const V3 pi = grain_rows(a.pos, h.gi, h.rows), pj = grain_rows(a.pos, h.gj, h.rows);
+  h.vi = grain_rows(a.vel, h.gi, h.rows);
+  h.vj = grain_rows(a.vel, h.gj, h.rows);
+  h.wi = grain_rows(a.angvel, h.gi, h.rows);
+  h.wj = grain_rows(a.angvel, h.gj, h.rows);
   h.whole = b0 >= begin && b0 + W <= end;  // W consecutive bonds of the range
   double* const state = &a.tiles[0].field[0][0];
   load_state(state, h.kd, h.whole, h.f0, 0, kFields);

@@ -11,8 +11,8 @@ import os as _os
 # holds the core that the thread it waits for needs, and a 2-thread run fell up to 10x behind
 # (session 16, 20,000 bonded grains beside two CPU-bound processes, 200 steps: 0.76-8.1 s, medians
 # 3.4 and 4.5 s in two series; with 30,000 spins 0.41-1.9 s, medians 0.59 and 1.2 s; on a quiet
-# host both 1.52e7 particle-steps/s; benchmarks/README.md). Set before libgomp is loaded (with _core), and only
-# where the user has chosen neither the spin count nor a wait policy.
+# host both 1.52e7 particle-steps/s; benchmarks/README.md). Set before libgomp is loaded (with
+# _core), and only where the user has chosen neither the spin count nor a wait policy.
 if "GOMP_SPINCOUNT" not in _os.environ and "OMP_WAIT_POLICY" not in _os.environ:
     _os.environ["GOMP_SPINCOUNT"] = "30000"
 
