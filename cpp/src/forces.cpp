@@ -177,8 +177,8 @@ System::GatherSums System::walls_and_gather_(bool kick, double h) {
     }
 #pragma omp barrier
     GatherSums& sums = gather_sums_[t];
-    if (damp) kick ? gather_grains_<true, true>(h, sums) : gather_grains_<true, false>(h, sums);
-    else kick ? gather_grains_<false, true>(h, sums) : gather_grains_<false, false>(h, sums);
+    if (external_loads_) gather_grains_choose_<true>(damp, kick, h, sums);
+    else gather_grains_choose_<false>(damp, kick, h, sums);
   }
   const double dt = dt_;
   for (std::size_t k = 0; k < nw; ++k) {
@@ -208,9 +208,10 @@ System::GatherSums System::walls_and_gather_(bool kick, double h) {
 }
 
 // Each grain's forces from its slots (in the parallel region of walls_and_gather_, this
-// thread's static share of the grains), with Cundall damping (kDamp) and the second half kick
-// (kKick) as compile-time choices, so that the common loop carries no branch for them.
-template <bool kDamp, bool kKick>
+// thread's static share of the grains), with Cundall damping (kDamp), the second half kick
+// (kKick) and the applied loads (kExternal: without them the two arrays are not read) as
+// compile-time choices, so that the common loop carries no branch for them.
+template <bool kDamp, bool kKick, bool kExternal>
 void System::gather_grains_(double h, GatherSums& sums) {
   const std::size_t n = st_.n;
   const Vec3 g = cfg_.gravity;
@@ -237,8 +238,12 @@ void System::gather_grains_(double h, GatherSums& sums) {
   const std::uint32_t K = slots ? System::kGatherSlots : 0;  // rows a grain's bond slots hold per side
 #pragma omp for schedule(static) nowait
   for (std::size_t p = 0; p < n; ++p) {
-    Vec3 F = mass[p] * g + st_.ext_force[p];
-    Vec3 T = st_.ext_torque[p];
+    Vec3 F = mass[p] * g;
+    Vec3 T = Vec3::Zero();
+    if (kExternal) {
+      F += st_.ext_force[p];
+      T = st_.ext_torque[p];
+    }
     // pairs whose slots hold zeros add nothing: one byte read instead of two slots
     for (std::uint32_t k = nl_.first[p]; k < nl_.first[p + 1]; ++k) {
       if (!live[k]) continue;

@@ -124,9 +124,10 @@ bool Loader::advance_towards(double target, long max_steps) {
                                 " 1/s (time scale " + num(sys_.time_scale()) + ", dt = " + num(sys_.dt()) +
                                 " s) would take about " + num(need) + " steps, more than " + num(kMaxAdvanceSteps) +
                                 ": check the strain rate, the time scale and the time step");
+  sys_.note_external_loads();  // nothing writes them during this loop
   for (long k = 0; k < max_steps; ++k) {
     if (strain() >= target) return true;
-    sys_.step();
+    sys_.step_with_noted_loads();
     elapsed_ += sys_.dt();
     if (ramp_strain_ > 0.0 && elapsed_ <= 2.0 * ramp_strain_ * H0_ / (strain_rate_ * H0_ * sys_.time_scale()) + sys_.dt())
       apply_velocity_();

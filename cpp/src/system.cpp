@@ -614,6 +614,7 @@ void System::set_wall_velocity(int k, const Vec3& v) {
 // tangential, bond and creep increments over their time step, so they run with a zero-length
 // step here.
 void System::evaluate_forces_() {
+  note_external_loads();  // called from outside a step too (construction, walls added)
   const double keep = dt_;
   dt_ = 0.0;
   compute_forces_();
@@ -753,10 +754,22 @@ void System::rebuild_neighbors() {
 
 void System::run(long steps) {
   require(steps >= 0, "steps", double(steps), "it must be >= 0");
-  for (long s = 0; s < steps; ++s) step();
+  note_external_loads();
+  for (long s = 0; s < steps; ++s) step_with_noted_loads();
 }
 
 void System::step() {
+  note_external_loads();
+  step_with_noted_loads();
+}
+
+void System::note_external_loads() {
+  external_loads_ = false;
+  for (std::size_t i = 0; i < st_.n && !external_loads_; ++i)
+    external_loads_ = !(st_.ext_force[i].isZero(0.0) && st_.ext_torque[i].isZero(0.0));
+}
+
+void System::step_with_noted_loads() {
   if (!forces_valid_) evaluate_forces_();
   if (!energy_ref_set_) check_energy_();  // reference of the energy balance
   const std::size_t n = st_.n;
@@ -784,6 +797,7 @@ void System::step() {
     const double* __restrict inv_m = st_.inv_mass.data();
     const double* __restrict inv_I = st_.inv_inertia.data();
     const double dt = dt_;
+    const bool loads = external_loads_;
     StepPartial p;
     for (std::size_t i = begin; i < end; ++i) {
       vel[i] += h * inv_m[i] * F[i];
@@ -791,7 +805,7 @@ void System::step() {
       const double a = pos[i].cwiseAbs().maxCoeff();
       if (!(a <= p.max_coordinate)) p.max_coordinate = std::isnan(a) ? std::numeric_limits<double>::infinity() : a;
       if (track) p.max_displacement2 = std::max(p.max_displacement2, (pos[i] - ref[i]).squaredNorm());
-      p.external_work += dt * (F_ext[i].dot(vel[i]) + T_ext[i].dot(w[i]));
+      if (loads) p.external_work += dt * (F_ext[i].dot(vel[i]) + T_ext[i].dot(w[i]));
       if (!rot) w[i].setZero();  // without rotation, spins are not part of the model
       if (rot) w[i] += h * inv_I[i] * torque[i];
     }

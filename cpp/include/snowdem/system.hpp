@@ -150,8 +150,15 @@ class System {
   void remove_last_wall();
 
   // --- time stepping ---
+  // The applied loads (state().ext_force, ext_torque) are written between calls, never during
+  // one (the Python views, checkpoints): step() and run() look once per call whether any is set,
+  // and steps without them skip both arrays (x1.05-1.09 of the bonded step, benchmarks/README.md
+  // session 17). A caller that steps in its own loop (Loader) calls note_external_loads() once
+  // before the loop and step_with_noted_loads() in it.
   void run(long steps);
   void step();
+  void note_external_loads();
+  void step_with_noted_loads();
   double critical_timestep() const { return dt_crit_; }
   const std::string& critical_mode() const { return dt_crit_mode_; }
   double dt() const { return dt_; }
@@ -251,7 +258,11 @@ class System {
   template <ContactLawKind L> void bond_forces_();
   template <ContactLawKind L> void wall_forces_(Wall& w, Dissipation& dis);
   GatherSums walls_and_gather_(bool kick, double h);
-  template <bool kDamp, bool kKick> void gather_grains_(double h, GatherSums& sums);
+  template <bool kDamp, bool kKick, bool kExternal> void gather_grains_(double h, GatherSums& sums);
+  template <bool kExternal> void gather_grains_choose_(bool damp, bool kick, double h, GatherSums& sums) {
+    if (damp) kick ? gather_grains_<true, true, kExternal>(h, sums) : gather_grains_<true, false, kExternal>(h, sums);
+    else kick ? gather_grains_<false, true, kExternal>(h, sums) : gather_grains_<false, false, kExternal>(h, sums);
+  }
   void index_wall_slots_();
   void reset_pair_slots_();
   void clear_pair_slots_(std::size_t k);
@@ -327,6 +338,7 @@ class System {
   double energy_ref_ = 0.0, energy_scale_ = 0.0;
   bool energy_ref_set_ = false;
   bool forces_valid_ = false;
+  bool external_loads_ = true;  // any ext_force or ext_torque non-zero (note_external_loads)
   bool dt_auto_ = true;
 };
 
