@@ -1,7 +1,7 @@
 """Applied loads (System.external_forces / external_torques) written between calls take effect
-in the next call, whichever way it steps: one run(), one run() a step, a Loader's advance. The engine looks
-once per call whether any load is set and skips both arrays when none is (system.hpp,
-note_external_loads), so a load written after steps without one must still be seen."""
+in the next call, whichever way it steps: one run(), run() one step at a time, a Loader's
+advance. The engine looks once per call whether any load is set and skips both arrays when none
+is (system.hpp, note_external_loads), so a load written after steps without one must be seen."""
 import numpy as np
 
 import snowdem as sd
