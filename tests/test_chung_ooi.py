@@ -211,3 +211,20 @@ def test_6_impact_with_spin_gross_sliding(tan_theta):
     beta = -u_after / vt
     assert beta == pytest.approx(chi - 1, abs=0.01)
     assert vel[2] / vn == pytest.approx(e, abs=0.01)
+
+
+def test_restitution_to_damping_map_round_trips_and_repeats_exactly():
+    # the damping ratio solved for a restitution gives that restitution back when the impact is
+    # integrated again; asked again (in another order), the kept answers are the same bit for bit
+    # and still belong to their own restitution
+    from snowdem import _core
+    es = [0.3, 0.75, 0.5, 0.95, 0.1]
+    first = [_core.hertz_beta_for_restitution(e) for e in es]
+    assert all(b2 > b1 for b1, b2 in zip(sorted(first), sorted(first)[1:]))  # distinct
+    for e, beta in zip(es, first):
+        assert _core.hertz_restitution_for_beta(beta) == pytest.approx(e, abs=1e-9)
+    again = {e: _core.hertz_beta_for_restitution(e) for e in reversed(es)}
+    assert [again[e] for e in es] == first
+    assert _core.hertz_beta_for_restitution(1.0) == 0.0
+    with pytest.raises(ValueError, match="restitution"):
+        _core.hertz_beta_for_restitution(0.0)

@@ -1,5 +1,7 @@
 // Exact restitution <-> damping-ratio map of the damped Hertz contact.
 #include <cmath>
+#include <map>
+#include <mutex>
 #include <stdexcept>
 #include <string>
 
@@ -40,11 +42,8 @@ double hertz_restitution_for_beta(double beta) {
   return 0.0;  // never left the contact within the horizon: fully damped
 }
 
-double hertz_beta_for_restitution(double e) {
-  if (!(e > 0.0 && e <= 1.0))
-    throw std::invalid_argument("restitution = " + std::to_string(e) +
-                                " is not allowed: the Hertz law needs 0 < restitution <= 1");
-  if (e == 1.0) return 0.0;
+namespace {
+double solve_beta_for_restitution(double e) {
   double lo = 0.0, hi = 1.0;
   while (hertz_restitution_for_beta(hi) > e) hi *= 2.0;
   for (int it = 0; it < 60; ++it) {
@@ -53,6 +52,28 @@ double hertz_beta_for_restitution(double e) {
     if (hi - lo < 1e-12 * hi) break;
   }
   return 0.5 * (lo + hi);
+}
+}  // namespace
+
+// Each solve integrates some 10^5-10^6 RK4 steps (0.1-0.3 s); a System and each of its walls ask
+// for one, mostly with the same few restitutions, so the answers are kept: the same value each
+// time, bit for bit, at no cost after the first.
+double hertz_beta_for_restitution(double e) {
+  if (!(e > 0.0 && e <= 1.0))
+    throw std::invalid_argument("restitution = " + std::to_string(e) +
+                                " is not allowed: the Hertz law needs 0 < restitution <= 1");
+  if (e == 1.0) return 0.0;
+  static std::mutex guard;
+  static std::map<double, double> solved;
+  {
+    const std::lock_guard<std::mutex> lock(guard);
+    const auto it = solved.find(e);
+    if (it != solved.end()) return it->second;
+  }
+  const double beta = solve_beta_for_restitution(e);
+  const std::lock_guard<std::mutex> lock(guard);
+  solved.emplace(e, beta);
+  return beta;
 }
 
 }  // namespace snowdem
