@@ -55,7 +55,7 @@ double solve_beta_for_restitution(double e) {
 }
 }  // namespace
 
-// Each solve integrates some 10^5-10^6 RK4 steps (0.1-0.3 s); a System and each of its walls ask
+// Each solve integrates some 10^5-10^6 RK4 steps (0.3-0.5 s measured); a System and each of its walls ask
 // for one, mostly with the same few restitutions, so the answers are kept: the same value each
 // time, bit for bit, at no cost after the first.
 double hertz_beta_for_restitution(double e) {
