@@ -55,9 +55,9 @@ double solve_beta_for_restitution(double e) {
 }
 }  // namespace
 
-// Each solve integrates some 10^5-10^6 RK4 steps (0.3-0.5 s measured); a System and each of its walls ask
-// for one, mostly with the same few restitutions, so the answers are kept: the same value each
-// time, bit for bit, at no cost after the first.
+// Each solve integrates some 10^5-10^6 RK4 steps (0.3-0.5 s measured); a System and each of
+// its walls ask for one, mostly with the same few restitutions, so the answers are kept: the
+// same value each time, bit for bit, at no cost after the first.
 double hertz_beta_for_restitution(double e) {
   if (!(e > 0.0 && e <= 1.0))
     throw std::invalid_argument("restitution = " + std::to_string(e) +
