@@ -8,9 +8,7 @@ import snowdem as sd
 
 
 def _free_grain():
-    r = 2.5e-3
-    s = sd.System(sd.Sample(np.zeros((1, 3)), np.full(1, r)), gravity=(0, 0, 0), threads=1)
-    return s
+    return sd.System(sd.Sample(np.zeros((1, 3)), np.full(1, 2.5e-3)), gravity=(0, 0, 0), threads=1)
 
 
 def test_a_force_set_after_unloaded_steps_accelerates_the_grain_as_f_over_m():

@@ -758,11 +758,6 @@ void System::run(long steps) {
   for (long s = 0; s < steps; ++s) step_with_noted_loads();
 }
 
-void System::step() {
-  note_external_loads();
-  step_with_noted_loads();
-}
-
 void System::note_external_loads() {
   external_loads_ = false;
   for (std::size_t i = 0; i < st_.n && !external_loads_; ++i)

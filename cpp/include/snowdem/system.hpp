@@ -151,12 +151,11 @@ class System {
 
   // --- time stepping ---
   // The applied loads (state().ext_force, ext_torque) are written between calls, never during
-  // one (the Python views, checkpoints): step() and run() look once per call whether any is set,
-  // and steps without them skip both arrays (x1.05-1.09 of the bonded step, benchmarks/README.md
+  // one (the Python views, checkpoints): run() looks once per call whether any is set, and
+  // steps without them skip both arrays (x1.05-1.09 of the bonded step, benchmarks/README.md
   // session 17). A caller that steps in its own loop (Loader) calls note_external_loads() once
   // before the loop and step_with_noted_loads() in it.
   void run(long steps);
-  void step();
   void note_external_loads();
   void step_with_noted_loads();
   double critical_timestep() const { return dt_crit_; }
