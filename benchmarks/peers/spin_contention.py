@@ -7,8 +7,8 @@ beside CPU-bound processes (issue 8; why snowdem sets GOMP_SPINCOUNT on import).
 Each repeat runs every setting once, in its own process (libgomp reads its settings when it is
 loaded): 'snowdem' (the package's own default, GOMP_SPINCOUNT=30000), 'gcc' (libgomp's default,
 300,000 spins; snowdem's default switched off by setting OMP_WAIT_POLICY to nothing), GOMP_SPINCOUNT
-10,000 and 100,000, and OMP_WAIT_POLICY=PASSIVE. With --hogs N, N busy-looping processes run
-beside all of them. Writes the loop times; measures only, asserts nothing.
+10,000 and 100,000, OMP_WAIT_POLICY=PASSIVE, and one thread (snowdem's default) for comparison.
+With --hogs N, N busy-looping processes run beside all of them. Writes the loop times; measures only, asserts nothing.
 """
 import argparse
 import os
@@ -27,7 +27,7 @@ import sys, time
 sys.path.insert(0, {here!r})
 import common, snowdem_run
 sc = common.make_packing({grains}, 1, {work!r})
-s = snowdem_run.build(sc, True, 2)
+s = snowdem_run.build(sc, True, {threads})
 s.run(50)
 t = time.perf_counter()
 s.run({steps})
@@ -42,7 +42,9 @@ SETTINGS = {
     "spin10k": {"GOMP_SPINCOUNT": "10000"},
     "spin100k": {"GOMP_SPINCOUNT": "100000"},
     "passive": {"OMP_WAIT_POLICY": "PASSIVE"},
+    "one_thread": {},  # one thread, snowdem's default (THREADS below): what two threads are measured against
 }
+THREADS = {"one_thread": 1}  # every other setting runs two threads
 
 
 def main():
@@ -58,15 +60,16 @@ def main():
                  "steps and repeats must be >= 1, hogs >= 0, grains >= 100")
     work = os.path.join(HERE, "work")
     os.makedirs(work, exist_ok=True)
-    child = CHILD.format(here=HERE, grains=args.grains, work=work, steps=args.steps)
+    children = {name: CHILD.format(here=HERE, grains=args.grains, work=work, steps=args.steps,
+                                   threads=THREADS.get(name, 2)) for name in SETTINGS}
     hogs = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(args.hogs)]
     times = {k: [] for k in SETTINGS}
     try:
         for r in range(args.repeats):
             for name, extra in SETTINGS.items():
                 env = {k: v for k, v in os.environ.items() if k not in ("OMP_WAIT_POLICY", "GOMP_SPINCOUNT")}
-                env.update(extra, OMP_NUM_THREADS="2")
-                out = subprocess.run([sys.executable, "-c", child], env=env, capture_output=True, text=True,
+                env.update(extra, OMP_NUM_THREADS=str(THREADS.get(name, 2)))
+                out = subprocess.run([sys.executable, "-c", children[name]], env=env, capture_output=True, text=True,
                                      timeout=1800, check=True)
                 times[name].append(float(out.stdout.split()[-1]))
                 print(f"repeat {r} {name:9s} {times[name][-1]:.3f} s", flush=True)
@@ -79,7 +82,7 @@ def main():
         print(f"{k:9s} median {row['median_s']:.3f} s ({row['particle_steps_per_s']:.3e} particle-steps/s), "
               f"min {min(row['seconds']):.3f} max {max(row['seconds']):.3f}")
     out = {"written": time.strftime("%Y-%m-%dT%H:%M:%S"), "grains": args.grains, "steps": args.steps,
-           "threads": 2, "hogs": args.hogs, "load_average": os.getloadavg(), "settings": SETTINGS, "rows": rows}
+           "threads": {name: THREADS.get(name, 2) for name in SETTINGS}, "hogs": args.hogs, "load_average": os.getloadavg(), "settings": SETTINGS, "rows": rows}
     common.write_json(args.out, out)
 
 
