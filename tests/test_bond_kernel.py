@@ -100,7 +100,8 @@ def test_vector_kernels_are_bit_identical_to_the_scalar_one(monkeypatch, kernel,
 
 
 def test_vector_kernel_bit_identical_on_two_threads(monkeypatch):
-    # each thread takes its own block of bonds; the result does not depend on the thread count
+    # the threads share out the chunks of bonds (test_chunked_threads.py); the result does not
+    # depend on the thread count
     case = CASES["fracture_nominal"]
     name, _, state = _run(monkeypatch, "auto", threads=2, **dict(case))
     if name == "scalar":
@@ -128,11 +129,12 @@ def test_laws_outside_the_vector_kernel_run_the_scalar_one(monkeypatch, options)
 @pytest.mark.parametrize("kernel", KERNELS)
 def test_thread_ranges_that_do_not_start_on_a_tile(monkeypatch, kernel, threads):
     # The bonds are stored in tiles of 8 and the kernels take blocks from multiples of their
-    # width; a thread's range need not start there, and with fewer bonds than threads a range is
-    # empty. Chains of 2 to 22 grains (1 to 21 bonds) held stretched and creeping, the vector
-    # kernel against the scalar one at the same thread count, bit for bit: a lane that updated
-    # another thread's bond (or a bond twice) would change the relaxation (so it did, before empty
-    # ranges returned at once).
+    # width; a range of bonds (a chunk, chunks.hpp) ends inside a tile where the bonds end there,
+    # and with fewer chunks than threads some threads get none. (Before the chunks, a thread's
+    # own range could also start inside a tile.) Chains of 2 to 22 grains (1 to 21 bonds) held
+    # stretched and creeping, the vector kernel against the scalar one at the same thread count,
+    # bit for bit: a lane that updated a bond outside its range (or a bond twice) would change the
+    # relaxation (so it did, before empty ranges returned at once).
     for n_grains in (2, 3, 4, 10, 14, 22):
         states = {}
         for k in (kernel, "scalar"):

@@ -215,18 +215,18 @@ void System::bond_forces_() {
   const bool cubic = exact_cubic_creep(p.ice, p.integrator);
   const double k_uniaxial = cubic_creep_coefficient(E, p.creep_uniaxial, dtp_creep);
   const double k_shear = cubic_creep_coefficient(G, p.creep_shear, dtp_creep);
-  std::vector<BondAcc> tl(nthreads_);
 
-  // Where the vectorised kernel covers the law, it updates each thread's intact bonds and sums
+  // Where the vectorised kernel covers the law, it updates each chunk's intact bonds and sums
   // their creep work (in the kCreepLanes partial sums of bond_simd.hpp); the loop below then books
   // the bonds that broke in this step and runs the broken ones. Same sums, same order, same
-  // thread partition as the scalar loop.
+  // chunks as the scalar loop.
   const BondKernelFn kernel = active_bond_kernel_();
   const bool vec = kernel != nullptr;
   simd::BondKernelArgs a;
   if (vec) {
     bond_mode_.resize(nb);
     a.tiles = bonds_.data();
+    a.n_bonds = nb;
     a.pos = st_.pos[0].data(); a.vel = st_.vel[0].data(); a.angvel = st_.angvel[0].data();
     a.n_grains = st_.n;
     a.F = bond_F_[0].data(); a.Ti = bond_Ti_[0].data(); a.Tj = bond_Tj_[0].data();
@@ -242,230 +242,232 @@ void System::bond_forces_() {
     a.max_radius_ratio = p.max_radius_ratio;
     a.growth_factor = p.growth_factor;
   }
+  // The bonds in chunks of kBondChunk, balanced between the threads as they go (chunks.hpp): each
+  // chunk's sums in its own slot, combined in chunk order below, so that they are the same for any
+  // thread count; every bond writes only its own slots.
+  bond_chunks_.reset(nb, kBondChunk, nthreads_);
+  std::vector<BondAcc> chunk_acc(bond_chunks_.chunks());
 #pragma omp parallel num_threads(nthreads_)
   {
-    // Each thread takes the block of bonds that schedule(static) gives it in libgomp (the first
-    // nb % T threads one more), so that its sums run over the same bonds in the same order as
-    // they did in the scalar loop; every bond writes only its own slots.
-    const std::size_t T = static_cast<std::size_t>(num_threads()), t = static_cast<std::size_t>(thread_id());
-    const std::size_t q = nb / T, r = nb % T;
-    const std::size_t k_begin = t * q + std::min(t, r), k_end = k_begin + q + (t < r ? 1 : 0);
-    BondAcc acc;
-    double creep_sums[simd::kCreepLanes] = {};  // the scalar loop's partial sums, as the kernels' ones
-    if (vec) {
-      const simd::BondKernelSums sums = kernel(a, k_begin, k_end);
-      acc.creep = sums.creep;
-      acc.x_max = sums.x_max;
-    }
-    for (std::size_t k = k_begin; k < k_end; ++k) {
+    const int t = thread_id();
+    std::size_t c, k_begin, k_end;
+    while (bond_chunks_.next(t, c, k_begin, k_end)) {
+      BondAcc& acc = chunk_acc[c];
+      double creep_sums[simd::kCreepLanes] = {};  // the scalar loop's partial sums, as the kernels' ones
       if (vec) {
-        // bonds the kernel updated that did not break need nothing more: skip 8 at a time
-        std::uint64_t m8;
-        while (k + 8 <= k_end && (std::memcpy(&m8, &bond_mode_[k], 8), m8 == 0)) k += 8;
-        if (k >= k_end) break;
-        const std::uint8_t m = bond_mode_[k];
-        if (m == 0) continue;
-        if (m != simd::kBrokenBond) {  // broke this step
-          Bond b = bonds_.get(k);
-          const double rb = b.radius;
-          const double sn = E * b.eps_n, tt = G * b.gam_t;
-          const Vec3 ts = G * b.gam_s, sb = E * b.gam_b;
-          const double dist = (st_.pos[b.j] - st_.pos[b.i]).norm();
-          acc.fracture += break_bond(p, b, bond_history_[k], static_cast<BondFailure>(bond_mode_[k]), sn, ts, tt, sb.norm(), rb,
-                                     b.length, st_.radius[b.i] + st_.radius[b.j] - dist, physical_time_ + dtp);
-          bonds_.set(k, b);
-          bond_F_[k].setZero(); bond_Ti_[k].setZero(); bond_Tj_[k].setZero();
-          continue;
-        }
+        const simd::BondKernelSums sums = kernel(a, k_begin, k_end);
+        acc.creep = sums.creep;
+        acc.x_max = sums.x_max;
       }
-      // the scalar kernel works on a copy of the bond's record, written back where it changed
-      Bond b = bonds_.get(k);
-      const std::uint32_t i = b.i, j = b.j;
-      const Vec3 dx = st_.pos[j] - st_.pos[i];
-      const double dist = dx.norm();
-      const Vec3 n = dx * (1.0 / dist);
-      const double ri = st_.radius[i], rj = st_.radius[j];
-      if (!b.intact) {
-        // collision contact of a broken pair
-        BondHistory& hist = bond_history_[k];
-        ContactKinematics kin;
-        kin.overlap = ri + rj - dist;
-        if (kin.overlap - hist.contact.offset <= 0.0 && !(hist.contact.flags & ContactHistory::kTouching)) {
-          bond_F_[k].setZero(); bond_Ti_[k].setZero(); bond_Tj_[k].setZero();
-          continue;
-        }
-        kin.n = n;
-        const double li = ri - 0.5 * kin.overlap, lj = rj - 0.5 * kin.overlap;
-        kin.vrel = (st_.vel[j] - st_.angvel[j].cross(lj * n)) - (st_.vel[i] + st_.angvel[i].cross(li * n));
-        kin.R_eff = ri * rj / (ri + rj);
-        kin.m_eff = st_.mass[i] * st_.mass[j] / (st_.mass[i] + st_.mass[j]);
-        Vec3 F;
-        if (contact_force<L>(pair_law_, kin, dt, hist.contact, F, acc.contact)) {
-          const Vec3 nxF = n.cross(F);
-          bond_F_[k] = F; bond_Ti_[k] = li * nxF; bond_Tj_[k] = lj * nxF;
-          if (p.heal && dt > 0.0 && hist.contact.age >= p.formation_time) {
-            // the fracture surfaces stayed in contact long enough to sinter again: a new
-            // neck, carrying the contact force so that nothing jumps
-            const double cap = b.cap_radius;
-            const double d_eff = std::max(0.0, kin.overlap - hist.contact.offset);
-            double rb = std::max(std::sqrt(kin.R_eff * d_eff), cap * neck_ratio(p.ice, hist.contact.age, p.temperature));
-            rb = std::min(std::max(rb, cap * p.formation_radius_ratio), p.max_radius_ratio * cap);
-            const double A = bond_area(rb);
-            b.radius = rb;
-            b.set_length(dist);
-            b.eps_n = F.dot(n) / (A * E);
-            b.vp_n = -b.eps_n;
-            b.gam_s = (F - F.dot(n) * n) / (A * G);
-            b.gam_t = 0.0;
-            b.gam_b.setZero();
-            b.intact = 1;
-            b.strength_factor = p.formation_strength_factor;
-            hist.formed_at = physical_time_ + dtp;
-            hist.failure = 0;
-            hist.contact = ContactHistory();
+      for (std::size_t k = k_begin; k < k_end; ++k) {
+        if (vec) {
+          // bonds the kernel updated that did not break need nothing more: skip 8 at a time
+          std::uint64_t m8;
+          while (k + 8 <= k_end && (std::memcpy(&m8, &bond_mode_[k], 8), m8 == 0)) k += 8;
+          if (k >= k_end) break;
+          const std::uint8_t m = bond_mode_[k];
+          if (m == 0) continue;
+          if (m != simd::kBrokenBond) {  // broke this step
+            Bond b = bonds_.get(k);
+            const double rb = b.radius;
+            const double sn = E * b.eps_n, tt = G * b.gam_t;
+            const Vec3 ts = G * b.gam_s, sb = E * b.gam_b;
+            const double dist = (st_.pos[b.j] - st_.pos[b.i]).norm();
+            acc.fracture += break_bond(p, b, bond_history_[k], static_cast<BondFailure>(bond_mode_[k]), sn, ts, tt, sb.norm(), rb,
+                                       b.length, st_.radius[b.i] + st_.radius[b.j] - dist, physical_time_ + dtp);
             bonds_.set(k, b);
-            ++acc.healed;
+            bond_F_[k].setZero(); bond_Ti_[k].setZero(); bond_Tj_[k].setZero();
+            continue;
           }
-        } else {
-          bond_F_[k].setZero(); bond_Ti_[k].setZero(); bond_Tj_[k].setZero();
         }
-        continue;
-      }
-      const double L0 = b.length;
-      const double inv_L0 = b.inv_length;
-      const double li = dist * b.lever_i, lj = dist - li;
-      const Vec3 vrel = (st_.vel[j] - st_.angvel[j].cross(lj * n)) - (st_.vel[i] + st_.angvel[i].cross(li * n));
-      const Vec3 vt = vrel - vrel.dot(n) * n;
-      // objective update: carry tangential strains into the current bond plane (the bending
-      // strain only with rotation: without it, it is not part of the model and is left alone)
-      Vec3 gb_old = Vec3::Zero();
-      rotate_strains_into_plane(b.gam_s, p.rotation ? b.gam_b : gb_old, n);
-      const Vec3 gs_old = b.gam_s;
-      b.gam_s += vt * (dt * inv_L0);
-      double rb = b.radius;
-      const double gt_old = b.gam_t;
-      if (p.rotation) {
-        gb_old = b.gam_b;
-        const Vec3 wrel = st_.angvel[j] - st_.angvel[i];
-        const double wn = wrel.dot(n);
-        const double peripheral = dt * rb * inv_L0;  // rotation -> peripheral strain
-        b.gam_t += wn * peripheral;
-        b.gam_b += (wrel - wn * n) * peripheral;
-      }
-      const double eps_old = b.eps_n;
-      const double e_total = (dist - L0) * inv_L0;
-      b.eps_n = e_total - b.vp_n;
-
-      // creep (eq. 12), then neck growth by pressure sintering (eq. 16). Each component relaxes
-      // its strain by the ratio sigma / s_tr; the released energy 0.5 (s_tr^2 - s^2) / M is
-      // written 0.5 M (e_tr^2 - e^2) (relax_strain), so no division by a modulus is left.
-      if (p.creep && creep_now) {
-        const double A = bond_area(rb);
-        const double fpm = pressure_melting_factor(p, E * b.eps_n);
-        const double Cu = p.creep_uniaxial * fpm, Cs = p.creep_shear * fpm;
-        const double ku = k_uniaxial * fpm, ks = k_shear * fpm;
-        const double e_tr = b.eps_n;
-        double q, released;
-        relax_strain(p, cubic, E, Cu, ku, dtp_creep, e_tr, eps_old, q, released, acc.x_max);
-        const double dvp = e_tr * q;  // the creep increment, to every digit (relax_cubic)
-        b.vp_n += dvp;
-        b.eps_n = e_total - b.vp_n;  // as the next step forms it: no jump where creep pauses
-        double w = 0.5 * E * released * A * L0;
-        w += 0.5 * G * relax_vector(p, cubic, G, Cs, ks, dtp_creep, b.gam_s, gs_old, acc.x_max) * A * L0;
+        // the scalar kernel works on a copy of the bond's record, written back where it changed
+        Bond b = bonds_.get(k);
+        const std::uint32_t i = b.i, j = b.j;
+        const Vec3 dx = st_.pos[j] - st_.pos[i];
+        const double dist = dx.norm();
+        const Vec3 n = dx * (1.0 / dist);
+        const double ri = st_.radius[i], rj = st_.radius[j];
+        if (!b.intact) {
+          // collision contact of a broken pair
+          BondHistory& hist = bond_history_[k];
+          ContactKinematics kin;
+          kin.overlap = ri + rj - dist;
+          if (kin.overlap - hist.contact.offset <= 0.0 && !(hist.contact.flags & ContactHistory::kTouching)) {
+            bond_F_[k].setZero(); bond_Ti_[k].setZero(); bond_Tj_[k].setZero();
+            continue;
+          }
+          kin.n = n;
+          const double li = ri - 0.5 * kin.overlap, lj = rj - 0.5 * kin.overlap;
+          kin.vrel = (st_.vel[j] - st_.angvel[j].cross(lj * n)) - (st_.vel[i] + st_.angvel[i].cross(li * n));
+          kin.R_eff = ri * rj / (ri + rj);
+          kin.m_eff = st_.mass[i] * st_.mass[j] / (st_.mass[i] + st_.mass[j]);
+          Vec3 F;
+          if (contact_force<L>(pair_law_, kin, dt, hist.contact, F, acc.contact)) {
+            const Vec3 nxF = n.cross(F);
+            bond_F_[k] = F; bond_Ti_[k] = li * nxF; bond_Tj_[k] = lj * nxF;
+            if (p.heal && dt > 0.0 && hist.contact.age >= p.formation_time) {
+              // the fracture surfaces stayed in contact long enough to sinter again: a new
+              // neck, carrying the contact force so that nothing jumps
+              const double cap = b.cap_radius;
+              const double d_eff = std::max(0.0, kin.overlap - hist.contact.offset);
+              double rb = std::max(std::sqrt(kin.R_eff * d_eff), cap * neck_ratio(p.ice, hist.contact.age, p.temperature));
+              rb = std::min(std::max(rb, cap * p.formation_radius_ratio), p.max_radius_ratio * cap);
+              const double A = bond_area(rb);
+              b.radius = rb;
+              b.set_length(dist);
+              b.eps_n = F.dot(n) / (A * E);
+              b.vp_n = -b.eps_n;
+              b.gam_s = (F - F.dot(n) * n) / (A * G);
+              b.gam_t = 0.0;
+              b.gam_b.setZero();
+              b.intact = 1;
+              b.strength_factor = p.formation_strength_factor;
+              hist.formed_at = physical_time_ + dtp;
+              hist.failure = 0;
+              hist.contact = ContactHistory();
+              bonds_.set(k, b);
+              ++acc.healed;
+            }
+          } else {
+            bond_F_[k].setZero(); bond_Ti_[k].setZero(); bond_Tj_[k].setZero();
+          }
+          continue;
+        }
+        const double L0 = b.length;
+        const double inv_L0 = b.inv_length;
+        const double li = dist * b.lever_i, lj = dist - li;
+        const Vec3 vrel = (st_.vel[j] - st_.angvel[j].cross(lj * n)) - (st_.vel[i] + st_.angvel[i].cross(li * n));
+        const Vec3 vt = vrel - vrel.dot(n) * n;
+        // objective update: carry tangential strains into the current bond plane (the bending
+        // strain only with rotation: without it, it is not part of the model and is left alone)
+        Vec3 gb_old = Vec3::Zero();
+        rotate_strains_into_plane(b.gam_s, p.rotation ? b.gam_b : gb_old, n);
+        const Vec3 gs_old = b.gam_s;
+        b.gam_s += vt * (dt * inv_L0);
+        double rb = b.radius;
+        const double gt_old = b.gam_t;
         if (p.rotation) {
-          b.gam_t *= relax_strain(p, cubic, G, Cs, ks, dtp_creep, b.gam_t, gt_old, q, released, acc.x_max);
-          w += 0.5 * G * released * bond_polar_over_r2(rb) * L0;
-          w += 0.5 * E * relax_vector(p, cubic, E, Cu, ku, dtp_creep, b.gam_b, gb_old, acc.x_max) *
-               bond_inertia_over_r2(rb) * L0;
+          gb_old = b.gam_b;
+          const Vec3 wrel = st_.angvel[j] - st_.angvel[i];
+          const double wn = wrel.dot(n);
+          const double peripheral = dt * rb * inv_L0;  // rotation -> peripheral strain
+          b.gam_t += wn * peripheral;
+          b.gam_b += (wrel - wn * n) * peripheral;
         }
-        creep_sums[k % simd::kCreepLanes] += w;
-        if (p.growth && dvp < 0.0) {
+        const double eps_old = b.eps_n;
+        const double e_total = (dist - L0) * inv_L0;
+        b.eps_n = e_total - b.vp_n;
+
+        // creep (eq. 12), then neck growth by pressure sintering (eq. 16). Each component relaxes
+        // its strain by the ratio sigma / s_tr; the released energy 0.5 (s_tr^2 - s^2) / M is
+        // written 0.5 M (e_tr^2 - e^2) (relax_strain), so no division by a modulus is left.
+        if (p.creep && creep_now) {
+          const double A = bond_area(rb);
+          const double fpm = pressure_melting_factor(p, E * b.eps_n);
+          const double Cu = p.creep_uniaxial * fpm, Cs = p.creep_shear * fpm;
+          const double ku = k_uniaxial * fpm, ks = k_shear * fpm;
+          const double e_tr = b.eps_n;
+          double q, released;
+          relax_strain(p, cubic, E, Cu, ku, dtp_creep, e_tr, eps_old, q, released, acc.x_max);
+          const double dvp = e_tr * q;  // the creep increment, to every digit (relax_cubic)
+          b.vp_n += dvp;
+          b.eps_n = e_total - b.vp_n;  // as the next step forms it: no jump where creep pauses
+          double w = 0.5 * E * released * A * L0;
+          w += 0.5 * G * relax_vector(p, cubic, G, Cs, ks, dtp_creep, b.gam_s, gs_old, acc.x_max) * A * L0;
+          if (p.rotation) {
+            b.gam_t *= relax_strain(p, cubic, G, Cs, ks, dtp_creep, b.gam_t, gt_old, q, released, acc.x_max);
+            w += 0.5 * G * released * bond_polar_over_r2(rb) * L0;
+            w += 0.5 * E * relax_vector(p, cubic, E, Cu, ku, dtp_creep, b.gam_b, gb_old, acc.x_max) *
+                 bond_inertia_over_r2(rb) * L0;
+          }
+          creep_sums[k % simd::kCreepLanes] += w;
+          if (p.growth && dvp < 0.0) {
+            const double R = b.cap_radius;
+            const double rcap = p.max_radius_ratio * R;
+            if (rb < rcap) {
+              double f;
+              const double rnew = grown_neck_radius(rb, R, rcap, dvp * L0 * p.growth_factor, f);  // dvp < 0: shortening
+              // peripheral rotational strains are phi r_b / L: keep the rotations, rescale
+              b.gam_t *= f;
+              b.gam_b *= f;
+              b.radius = rb = rnew;
+            }
+          }
+        }
+
+        // neck growth at rest by sintering (time law), when switched on
+        if (p.aging) {
           const double R = b.cap_radius;
           const double rcap = p.max_radius_ratio * R;
           if (rb < rcap) {
-            double f;
-            const double rnew = grown_neck_radius(rb, R, rcap, dvp * L0 * p.growth_factor, f);  // dvp < 0: shortening
-            // peripheral rotational strains are phi r_b / L: keep the rotations, rescale
-            b.gam_t *= f;
-            b.gam_b *= f;
+            const double t_eq = sintering_age(p.ice, rb / R, p.temperature);
+            const double rnew = std::min(R * neck_ratio(p.ice, t_eq + dtp, p.temperature), rcap);
+            b.gam_t *= rnew / rb;
+            b.gam_b *= rnew / rb;
             b.radius = rb = rnew;
           }
         }
-      }
 
-      // neck growth at rest by sintering (time law), when switched on
-      if (p.aging) {
-        const double R = b.cap_radius;
-        const double rcap = p.max_radius_ratio * R;
-        if (rb < rcap) {
-          const double t_eq = sintering_age(p.ice, rb / R, p.temperature);
-          const double rnew = std::min(R * neck_ratio(p.ice, t_eq + dtp, p.temperature), rcap);
-          b.gam_t *= rnew / rb;
-          b.gam_b *= rnew / rb;
-          b.radius = rb = rnew;
+        // stresses (eq. 13, corrected) and forces (eqs. 14-15)
+        const double A = bond_area(rb);
+        const double sn = E * b.eps_n;
+        const Vec3 ts = G * b.gam_s;
+        const double tt = G * b.gam_t;
+        const Vec3 sb = E * b.gam_b;
+        Vec3 F = sn * A * n + ts * A;  // on grain i
+        Vec3 M = Vec3::Zero();
+        if (p.rotation) M = (tt * bond_polar_over_r(rb)) * n + sb * bond_inertia_over_r(rb);
+        // bond dashpots (internal friction of the ice neck): c = 2 zeta sqrt(m* k) per mode,
+        // on the relative velocities; the work they absorb is booked as damping
+        if (p.damping_ratio > 0.0 && dt > 0.0) {
+          const double mstar = st_.mass[i] * st_.mass[j] / (st_.mass[i] + st_.mass[j]);
+          const double kn = E * A / L0, ks = G * A / L0;
+          const double cz = 2.0 * p.damping_ratio;
+          const Vec3 Fd = cz * std::sqrt(mstar * kn) * (vrel.dot(n) * n) + cz * std::sqrt(mstar * ks) * vt;
+          F += Fd;
+          acc.damping += Fd.dot(vrel) * dt;
+          if (p.rotation) {
+            const double Istar = st_.inertia[i] * st_.inertia[j] / (st_.inertia[i] + st_.inertia[j]);
+            const Vec3 wrel = st_.angvel[j] - st_.angvel[i];
+            const double wn = wrel.dot(n);
+            const Vec3 Md = cz * std::sqrt(Istar * G * bond_polar(rb) / L0) * (wn * n) +
+                            cz * std::sqrt(Istar * E * bond_inertia(rb) / L0) * (wrel - wn * n);
+            M += Md;
+            acc.damping += Md.dot(wrel) * dt;
+          }
         }
-      }
+        const Vec3 nxF = n.cross(F);
+        Vec3 Ti = li * nxF + M, Tj = lj * nxF - M;
 
-      // stresses (eq. 13, corrected) and forces (eqs. 14-15)
-      const double A = bond_area(rb);
-      const double sn = E * b.eps_n;
-      const Vec3 ts = G * b.gam_s;
-      const double tt = G * b.gam_t;
-      const Vec3 sb = E * b.gam_b;
-      Vec3 F = sn * A * n + ts * A;  // on grain i
-      Vec3 M = Vec3::Zero();
-      if (p.rotation) M = (tt * bond_polar_over_r(rb)) * n + sb * bond_inertia_over_r(rb);
-      // bond dashpots (internal friction of the ice neck): c = 2 zeta sqrt(m* k) per mode,
-      // on the relative velocities; the work they absorb is booked as damping
-      if (p.damping_ratio > 0.0 && dt > 0.0) {
-        const double mstar = st_.mass[i] * st_.mass[j] / (st_.mass[i] + st_.mass[j]);
-        const double kn = E * A / L0, ks = G * A / L0;
-        const double cz = 2.0 * p.damping_ratio;
-        const Vec3 Fd = cz * std::sqrt(mstar * kn) * (vrel.dot(n) * n) + cz * std::sqrt(mstar * ks) * vt;
-        F += Fd;
-        acc.damping += Fd.dot(vrel) * dt;
-        if (p.rotation) {
-          const double Istar = st_.inertia[i] * st_.inertia[j] / (st_.inertia[i] + st_.inertia[j]);
-          const Vec3 wrel = st_.angvel[j] - st_.angvel[i];
-          const double wn = wrel.dot(n);
-          const Vec3 Md = cz * std::sqrt(Istar * G * bond_polar(rb) / L0) * (wn * n) +
-                          cz * std::sqrt(Istar * E * bond_inertia(rb) / L0) * (wrel - wn * n);
-          M += Md;
-          acc.damping += Md.dot(wrel) * dt;
+        // fracture: principal stresses at the most loaded point of the neck periphery
+        // (peripheral: bending adds to the normal stress, torsion to the shear; nominal: the mean
+        // stresses over the neck, and no square root at all)
+        if (p.fracture) {
+          double smax = sn, smin = sn, tau2 = ts.squaredNorm();
+          if (!p.nominal_fracture) {
+            const double sbn = sb.norm(), tau = std::sqrt(tau2) + std::fabs(tt);
+            smax = sn + sbn;
+            smin = sn - sbn;
+            tau2 = tau * tau;
+          }
+          const BondFailure mode = failure_mode(p, b, smax, smin, tau2);
+          if (mode != BondFailure::None) {
+            acc.fracture += break_bond(p, b, bond_history_[k], mode, sn, ts, tt, sb.norm(), rb, L0, ri + rj - dist, physical_time_ + dtp);
+            F.setZero(); Ti.setZero(); Tj.setZero();
+          }
         }
+        bonds_.set(k, b);
+        bond_F_[k] = F;
+        bond_Ti_[k] = Ti;
+        bond_Tj_[k] = Tj;
       }
-      const Vec3 nxF = n.cross(F);
-      Vec3 Ti = li * nxF + M, Tj = lj * nxF - M;
-
-      // fracture: principal stresses at the most loaded point of the neck periphery
-      // (peripheral: bending adds to the normal stress, torsion to the shear; nominal: the mean
-      // stresses over the neck, and no square root at all)
-      if (p.fracture) {
-        double smax = sn, smin = sn, tau2 = ts.squaredNorm();
-        if (!p.nominal_fracture) {
-          const double sbn = sb.norm(), tau = std::sqrt(tau2) + std::fabs(tt);
-          smax = sn + sbn;
-          smin = sn - sbn;
-          tau2 = tau * tau;
-        }
-        const BondFailure mode = failure_mode(p, b, smax, smin, tau2);
-        if (mode != BondFailure::None) {
-          acc.fracture += break_bond(p, b, bond_history_[k], mode, sn, ts, tt, sb.norm(), rb, L0, ri + rj - dist, physical_time_ + dtp);
-          F.setZero(); Ti.setZero(); Tj.setZero();
-        }
-      }
-      bonds_.set(k, b);
-      bond_F_[k] = F;
-      bond_Ti_[k] = Ti;
-      bond_Tj_[k] = Tj;
+      if (!vec)
+        for (int s = 0; s < simd::kCreepLanes; ++s) acc.creep += creep_sums[s];
     }
-    if (!vec)
-      for (int s = 0; s < simd::kCreepLanes; ++s) acc.creep += creep_sums[s];
-    tl[thread_id()] = acc;
   }
   long healed = 0;
-  double x_update = 0.0;  // the largest creep step of this update (a maximum: the same for any thread count)
-  for (const BondAcc& a : tl) {
+  double x_update = 0.0;  // the largest creep step of this update (a maximum)
+  for (const BondAcc& a : chunk_acc) {
     x_update = std::max(x_update, a.x_max);
     healed += a.healed;
     ledger_.creep += a.creep;

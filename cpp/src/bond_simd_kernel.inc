@@ -347,8 +347,9 @@ BondKernelSums SNOWDEM_SIMD_NAME(const BondKernelArgs& a, std::size_t begin, std
   std::size_t turn = 0;
   for (std::size_t b0 = begin / W * W; b0 < end; b0 += W, turn ^= kHeadAhead ? 1 : 0) {
     // the bond tiles a few blocks ahead, line by line: a block's first touch of its tile
-    // otherwise waits on memory once the bonds no longer fit in the caches
-    if (b0 % kBondTile == 0 && (b0 / kBondTile + kPrefetchTiles + 1) * kBondTile <= end) {
+    // otherwise waits on memory once the bonds no longer fit in the caches (past the range's end
+    // too: the next range, often this thread's next chunk, starts there)
+    if (b0 % kBondTile == 0 && (b0 / kBondTile + kPrefetchTiles + 1) * kBondTile <= a.n_bonds) {
       const char* p = reinterpret_cast<const char*>(a.tiles + b0 / kBondTile + kPrefetchTiles);
       for (std::size_t off = 0; off < sizeof(BondTile); off += 64) __builtin_prefetch(p + off);
     }

@@ -165,7 +165,10 @@ System::GatherSums System::walls_and_gather_(bool kick, double h) {
   const std::size_t nw = walls_.size(), nt = static_cast<std::size_t>(nthreads_);
   const bool damp = cfg_.local_damping > 0.0;
   wall_dissipation_.assign(nw * nt, Dissipation());
-  gather_sums_.assign(nt, GatherSums());
+  // the grains in chunks balanced between the threads as they go (chunks.hpp), each chunk's
+  // sums in its own slot
+  grain_chunks_.reset(st_.n, kGrainChunk, nthreads_);
+  gather_sums_.assign(grain_chunks_.chunks(), GatherSums());
 #pragma omp parallel num_threads(nthreads_)
   {
     const std::size_t t = static_cast<std::size_t>(thread_id());
@@ -176,9 +179,11 @@ System::GatherSums System::walls_and_gather_(bool kick, double h) {
       else wall_forces_<ContactLawKind::Ice>(w, dis);
     }
 #pragma omp barrier
-    GatherSums& sums = gather_sums_[t];
-    if (external_loads_) gather_grains_choose_<true>(damp, kick, h, sums);
-    else gather_grains_choose_<false>(damp, kick, h, sums);
+    std::size_t c, begin, end;
+    while (grain_chunks_.next(static_cast<int>(t), c, begin, end)) {
+      if (external_loads_) gather_grains_choose_<true>(damp, kick, h, begin, end, gather_sums_[c]);
+      else gather_grains_choose_<false>(damp, kick, h, begin, end, gather_sums_[c]);
+    }
   }
   const double dt = dt_;
   for (std::size_t k = 0; k < nw; ++k) {
@@ -198,7 +203,7 @@ System::GatherSums System::walls_and_gather_(bool kick, double h) {
     }
   }
   GatherSums all;
-  for (const GatherSums& sums : gather_sums_) {  // in thread order, into the ledger thread by thread
+  for (const GatherSums& sums : gather_sums_) {  // in chunk order, into the ledger chunk by chunk
     if (damp) ledger_.global_damping += sums.damping;
     all.damping += sums.damping;
     all.vmax2 = std::max(all.vmax2, sums.vmax2);
@@ -207,13 +212,12 @@ System::GatherSums System::walls_and_gather_(bool kick, double h) {
   return all;
 }
 
-// Each grain's forces from its slots (in the parallel region of walls_and_gather_, this
-// thread's static share of the grains), with Cundall damping (kDamp), the second half kick
+// Each grain's forces from its slots (in the parallel region of walls_and_gather_, one chunk of
+// grains [begin, end)), with Cundall damping (kDamp), the second half kick
 // (kKick) and the applied loads (kExternal: without them the two arrays are not read) as
 // compile-time choices, so that the common loop carries no branch for them.
 template <bool kDamp, bool kKick, bool kExternal>
-void System::gather_grains_(double h, GatherSums& sums) {
-  const std::size_t n = st_.n;
+void System::gather_grains_(double h, std::size_t begin, std::size_t end, GatherSums& sums) {
   const Vec3 g = cfg_.gravity;
   const bool rot = cfg_.physics.rotation;
   const std::uint8_t* live = pair_live_.data();
@@ -236,8 +240,7 @@ void System::gather_grains_(double h, GatherSums& sums) {
   GatherSums s;
   const bool slots = gather_slots_;
   const std::uint32_t K = slots ? System::kGatherSlots : 0;  // rows a grain's bond slots hold per side
-#pragma omp for schedule(static) nowait
-  for (std::size_t p = 0; p < n; ++p) {
+  for (std::size_t p = begin; p < end; ++p) {
     Vec3 F = mass[p] * g;
     Vec3 T = Vec3::Zero();
     if (kExternal) {

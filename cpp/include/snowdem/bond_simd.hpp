@@ -52,6 +52,7 @@ constexpr int kStrengthField = kBondStateDoubles, kLeverField = kBondStateDouble
 
 struct BondKernelArgs {
   BondTile* tiles = nullptr;  // the bonds, ceil(nb / kBondTile) tiles (BondTiles::data())
+  std::size_t n_bonds = 0;    // all of them (a call updates a range of them)
   // grains, (n, 3) packed
   const double *pos = nullptr, *vel = nullptr, *angvel = nullptr;
   std::size_t n_grains = 0;

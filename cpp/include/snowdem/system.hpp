@@ -10,6 +10,7 @@
 #include "snowdem/bond.hpp"
 #include "snowdem/bond_simd.hpp"
 #include "snowdem/bond_tiles.hpp"
+#include "snowdem/chunks.hpp"
 #include "snowdem/contact.hpp"
 #include "snowdem/ice.hpp"
 #include "snowdem/neighbors.hpp"
@@ -257,10 +258,14 @@ class System {
   template <ContactLawKind L> void bond_forces_();
   template <ContactLawKind L> void wall_forces_(Wall& w, Dissipation& dis);
   GatherSums walls_and_gather_(bool kick, double h);
-  template <bool kDamp, bool kKick, bool kExternal> void gather_grains_(double h, GatherSums& sums);
-  template <bool kExternal> void gather_grains_choose_(bool damp, bool kick, double h, GatherSums& sums) {
-    if (damp) kick ? gather_grains_<true, true, kExternal>(h, sums) : gather_grains_<true, false, kExternal>(h, sums);
-    else kick ? gather_grains_<false, true, kExternal>(h, sums) : gather_grains_<false, false, kExternal>(h, sums);
+  template <bool kDamp, bool kKick, bool kExternal>
+  void gather_grains_(double h, std::size_t begin, std::size_t end, GatherSums& sums);
+  template <bool kExternal>
+  void gather_grains_choose_(bool damp, bool kick, double h, std::size_t begin, std::size_t end, GatherSums& sums) {
+    if (damp && kick) gather_grains_<true, true, kExternal>(h, begin, end, sums);
+    else if (damp) gather_grains_<true, false, kExternal>(h, begin, end, sums);
+    else if (kick) gather_grains_<false, true, kExternal>(h, begin, end, sums);
+    else gather_grains_<false, false, kExternal>(h, begin, end, sums);
   }
   void index_wall_slots_();
   void reset_pair_slots_();
@@ -305,7 +310,14 @@ class System {
   Csr wall_slots_;
   bool wall_slots_valid_ = false;
   std::vector<Dissipation> wall_dissipation_;  // per wall and thread, combined in that order
-  std::vector<GatherSums> gather_sums_;        // per thread, combined in thread order
+  std::vector<GatherSums> gather_sums_;        // per chunk of grains, combined in chunk order
+  // the bond update's and the gather's chunks (chunks.hpp): fixed sizes, so that the sums are
+  // grouped the same way for any thread count; for 20,000 grains (51,500 bonds) about 100 chunks
+  // of bonds and 80 of grains, 20-40 us of work each at one thread on this project's host (the
+  // sizes measured best of 256-2048 bonds with half as many grains, benchmarks/README.md session 18)
+  static constexpr std::size_t kBondChunk = 512, kGrainChunk = 256;
+  static_assert(kBondChunk % simd::kBondTile == 0, "bond chunks are whole tiles");
+  ChunkQueue bond_chunks_, grain_chunks_;
   // scratch of the vectorised bond kernel: failure mode per bond (or broken before the step)
   std::vector<std::uint8_t> bond_mode_;
   BondKernelFn bond_kernel_fn_ = nullptr;
