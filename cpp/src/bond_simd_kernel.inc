@@ -266,7 +266,8 @@ inline void form_head(const BondKernelArgs& a, double inv_T, std::size_t b0, std
   for (int l = 0; l < W; ++l) {
     // lanes outside [begin, end) repeat the range's first or last bond: they compute the same
     // values from the same inputs (every load comes before every store), so the duplicate
-    // writes agree, and they never touch another thread's bonds
+    // writes agree, and they never touch the bonds of another range (another chunk, perhaps
+    // another thread's)
     const std::size_t k = b0 + l < begin ? begin : b0 + l < end ? b0 + l : end - 1;
     h.kk[l] = static_cast<long long>(k);
     h.kd[l] = tile_offset(k);
@@ -340,8 +341,8 @@ BondKernelSums SNOWDEM_SIMD_NAME(const BondKernelArgs& a, std::size_t begin, std
   const double inv_T = 1.0 / a.temperature;
   if (begin >= end) return {};  // (an empty range has no bond for the lanes to repeat)
   double* const state = &a.tiles[0].field[0][0];
-  // Blocks start at multiples of W (whole tiles' parts); a thread's range need not: its first
-  // block may start before begin and its last end after end.
+  // Blocks start at multiples of W (whole tiles' parts); a range need not (a chunk does, but the
+  // kernel does not rely on it): its first block may start before begin and its last end after end.
   Head heads[2];  // this block's and the next one's (only [0] without kHeadAhead)
   if (kHeadAhead) form_head(a, inv_T, begin / W * W, begin, end, heads[0]);
   std::size_t turn = 0;
