@@ -5,7 +5,7 @@
 // run of chunks (the static split, so that it keeps to its part of the arrays) from the front;
 // a thread done with its run takes chunks from the back of the others' runs. On a shared host
 // one of two vCPUs is often held up for a few hundred microseconds inside a parallel region;
-// with a static split its partner then waits at the region's end (a mean of 200-350 us per
+// with a static split its partner then waits at the region's end (a mean of 160-410 us per
 // region here). A chunk's sums go to the chunk's own slot and are combined in chunk order, so
 // every sum is the same to the bit for any thread count and any interleaving.
 #pragma once
