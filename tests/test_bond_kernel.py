@@ -127,7 +127,7 @@ def test_laws_outside_the_vector_kernel_run_the_scalar_one(monkeypatch, options)
 
 @pytest.mark.parametrize("threads", [2, 3])
 @pytest.mark.parametrize("kernel", KERNELS)
-def test_thread_ranges_that_do_not_start_on_a_tile(monkeypatch, kernel, threads):
+def test_short_bond_ranges_and_threads_without_any(monkeypatch, kernel, threads):
     # The bonds are stored in tiles of 8 and the kernels take blocks from multiples of their
     # width; a range of bonds (a chunk, chunks.hpp) ends inside a tile where the bonds end there,
     # and with fewer chunks than threads some threads get none. (Before the chunks, a thread's
