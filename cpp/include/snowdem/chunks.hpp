@@ -6,8 +6,8 @@
 // a thread done with its run takes chunks from the back of the others' runs. On a shared host
 // one of two vCPUs is often held up for a few hundred microseconds inside a parallel region;
 // with a static split its partner then waits at the region's end (a mean of 160-410 us per
-// region here). A chunk's sums go to the chunk's own slot and are combined in chunk order, so
-// every sum is the same to the bit for any thread count and any interleaving.
+// region here). A caller puts each chunk's sums in the chunk's own slot and adds them in chunk
+// order, so those sums are the same to the bit for any thread count and any interleaving.
 #pragma once
 
 #include <atomic>

@@ -313,8 +313,9 @@ class System {
   std::vector<GatherSums> gather_sums_;        // per chunk of grains, combined in chunk order
   // the bond update's and the gather's chunks (chunks.hpp): fixed sizes, so that the sums are
   // grouped the same way for any thread count; for 20,000 grains (51,500 bonds) about 100 chunks
-  // of bonds and 80 of grains, 20-40 us of work each at one thread on this project's host (the
-  // sizes measured best of 256-2048 bonds with half as many grains, benchmarks/README.md session 18)
+  // of bonds and 80 of grains, some 20-40 us of work each at one thread on this project's host
+  // (from the profile's shares of a step). The sizes measured best of 256-2048 bonds with half as
+  // many grains (benchmarks/README.md session 18).
   static constexpr std::size_t kBondChunk = 512, kGrainChunk = 256;
   static_assert(kBondChunk % simd::kBondTile == 0, "bond chunks are whole tiles");
   ChunkQueue bond_chunks_, grain_chunks_;
