@@ -260,8 +260,35 @@ struct Head {
   V li, lj, e_total, eps_n, fpm, h_grow;
 };
 
-inline void form_head(const BondKernelArgs& a, double inv_T, std::size_t b0, std::size_t begin, std::size_t end,
-                      Head& h) {
+// A whole block's lanes (W consecutive bonds of one tile): the pairs and intact flags of all
+// lanes by one vector load each, in place of the lane-by-lane loop below (about 30 scalar
+// instructions a lane). The same values as that loop.
+inline void whole_block_lanes(const BondKernelArgs& a, std::size_t b0, Head& h) {
+  typedef unsigned long long U __attribute__((vector_size(8 * W)));
+  typedef std::uint8_t Bytes __attribute__((vector_size(W)));
+  const BondTile& tile = a.tiles[b0 / kBondTile];
+  const std::size_t lane0 = b0 % kBondTile;
+  U pair, intact;  // lane l: grain i in the low 32 bits, j in the high ones; the flag, its padding
+  __builtin_memcpy(&pair, &tile.pair[lane0][0], sizeof(U));
+  __builtin_memcpy(&intact, &tile.intact[lane0][0], sizeof(U));
+  const U low = (U)msplat(0xffffffffLL);
+  const Mask gi = (Mask)((pair & low) * 3), gj = (Mask)((pair >> 32) * 3);
+  __builtin_memcpy(h.gi, &gi, sizeof(Mask));
+  __builtin_memcpy(h.gj, &gj, sizeof(Mask));
+  Mask lane = {};
+  for (int l = 0; l < W; ++l) lane[l] = l;
+  const Mask kk = msplat(static_cast<long long>(b0)) + lane, kd = msplat(tile_offset(b0)) + lane;
+  __builtin_memcpy(h.kk, &kk, sizeof(Mask));
+  __builtin_memcpy(h.kd, &kd, sizeof(Mask));
+  const Bytes live = __builtin_convertvector((intact & low) != 0, Bytes) & 1;
+  __builtin_memcpy(h.live, &live, W);
+  // a fourth double after every lane's row: no lane's grain is the last one (3 g < 3 (n - 1))
+  const Mask g = gi > gj ? gi : gj;
+  h.rows = !any(g >= msplat(3 * (static_cast<long long>(a.n_grains) - 1)));
+}
+
+// A block's lanes one by one: a block at the ends of a range, with lanes outside it
+inline void form_lanes(const BondKernelArgs& a, std::size_t b0, std::size_t begin, std::size_t end, Head& h) {
   std::size_t last_grain = 0;
   for (int l = 0; l < W; ++l) {
     // lanes outside [begin, end) repeat the range's first or last bond: they compute the same
@@ -282,14 +309,10 @@ inline void form_head(const BondKernelArgs& a, double inv_T, std::size_t b0, std
     last_grain = g > last_grain ? g : last_grain;
   }
   h.rows = last_grain + 1 < a.n_grains;  // a fourth double after every lane's row (for grain_rows)
-  const V3 pi = grain_rows(a.pos, h.gi, h.rows), pj = grain_rows(a.pos, h.gj, h.rows);
-  h.vi = grain_rows(a.vel, h.gi, h.rows);
-  h.vj = grain_rows(a.vel, h.gj, h.rows);
-  h.wi = grain_rows(a.angvel, h.gi, h.rows);
-  h.wj = grain_rows(a.angvel, h.gj, h.rows);
-  h.whole = b0 >= begin && b0 + W <= end;  // W consecutive bonds of the range
-  double* const state = &a.tiles[0].field[0][0];
-  load_state(state, h.kd, h.whole, h.f0, 0, kFields);
+}
+
+// the head's arithmetic, from the grains' positions and the loaded state
+inline void form_head_rest(const BondKernelArgs& a, double inv_T, const V3& pi, const V3& pj, Head& h) {
   const V* f0 = h.f0;
   const V rb = f0[0], L0 = f0[1], cap = f0[2], vp_n = f0[11], inv_L0 = f0[12], lever = f0[kLeverField];
   h.gam_s = {f0[4], f0[5], f0[6]};
@@ -327,6 +350,21 @@ inline void form_head(const BondKernelArgs& a, double inv_T, std::size_t b0, std
     h2 = sel(h2 < 0.0, splat(0.0), h2);
     h.h_grow = vsqrt(h2);
   }
+}
+
+inline void form_head(const BondKernelArgs& a, double inv_T, std::size_t b0, std::size_t begin, std::size_t end,
+                      Head& h) {
+  h.whole = b0 >= begin && b0 + W <= end;  // W consecutive bonds of the range
+  if (h.whole) whole_block_lanes(a, b0, h);
+  else form_lanes(a, b0, begin, end, h);
+  const V3 pi = grain_rows(a.pos, h.gi, h.rows), pj = grain_rows(a.pos, h.gj, h.rows);
+  h.vi = grain_rows(a.vel, h.gi, h.rows);
+  h.vj = grain_rows(a.vel, h.gj, h.rows);
+  h.wi = grain_rows(a.angvel, h.gi, h.rows);
+  h.wj = grain_rows(a.angvel, h.gj, h.rows);
+  double* const state = &a.tiles[0].field[0][0];
+  load_state(state, h.kd, h.whole, h.f0, 0, kFields);
+  form_head_rest(a, inv_T, pi, pj, h);
 }
 
 }  // namespace
