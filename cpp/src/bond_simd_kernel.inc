@@ -273,8 +273,12 @@ inline void whole_block_lanes(const BondKernelArgs& a, std::size_t b0, Head& h) 
   __builtin_memcpy(&intact, &tile.intact[lane0][0], sizeof(U));
   const U low = (U)msplat(0xffffffffLL);
   const Mask gi = (Mask)((pair & low) * 3), gj = (Mask)((pair >> 32) * 3);
-  __builtin_memcpy(h.gi, &gi, sizeof(Mask));
-  __builtin_memcpy(h.gj, &gj, sizeof(Mask));
+  // the grains' offsets by scalar loads: grain_rows reads them one by one at once, and a load
+  // of one lane from the vector just stored waits for the store (no forwarding)
+  for (int l = 0; l < W; ++l) {
+    h.gi[l] = 3LL * tile.pair[lane0 + l][0];
+    h.gj[l] = 3LL * tile.pair[lane0 + l][1];
+  }
   Mask lane = {};
   for (int l = 0; l < W; ++l) lane[l] = l;
   const Mask kk = msplat(static_cast<long long>(b0)) + lane, kd = msplat(tile_offset(b0)) + lane;
@@ -311,31 +315,44 @@ inline void form_lanes(const BondKernelArgs& a, std::size_t b0, std::size_t begi
   h.rows = last_grain + 1 < a.n_grains;  // a fourth double after every lane's row (for grain_rows)
 }
 
-// the head's arithmetic, from the grains' positions and the loaded state
-inline void form_head_rest(const BondKernelArgs& a, double inv_T, const V3& pi, const V3& pj, Head& h) {
+// The head's arithmetic, from the bond's vector and length and the loaded state, in an order
+// that starts each division and root as early as its inputs allow and uses its result as late as
+// possible: the processor retires in order, so a result at the end of a long chain (root,
+// division, then the pressure-melting division) stalls everything behind it unless the work in
+// between covers its latency.
+inline void form_head_rest(const BondKernelArgs& a, double inv_T, const V3& dx, V dist, Head& h) {
   const V* f0 = h.f0;
   const V rb = f0[0], L0 = f0[1], cap = f0[2], vp_n = f0[11], inv_L0 = f0[12], lever = f0[kLeverField];
+  const bool melting = a.creep_step && a.pressure_melting;
+  if (a.creep_step && a.growth) {  // the neck's height for its growth (from the state alone)
+    V h2 = cap * cap - rb * rb;
+    h2 = sel(h2 < 0.0, splat(0.0), h2);
+    h.h_grow = vsqrt(h2);
+  }
+  const V inv_dist = 1.0 / dist;
+  h.e_total = (dist - L0) * inv_L0;
+  h.eps_n = h.e_total - vp_n;
+  // the pressure-melting temperature of a compressed neck: its division started here, its
+  // factor formed below
+  V sig = {}, inv_Teff = {};
+  if (melting) {
+    sig = a.E * h.eps_n;
+    const double T_max = kIcePointK - 1e-3;
+    V Teff = a.temperature + a.melting_slope * (-sig);
+    Teff = sel(T_max < Teff, splat(T_max), Teff);
+    inv_Teff = 1.0 / Teff;
+  }
   h.gam_s = {f0[4], f0[5], f0[6]};
   h.gam_b = {f0[8], f0[9], f0[10]};
-
-  const V3 dx = sub(pj, pi);
-  const V dist = vsqrt(sqnorm(dx));
-  const V inv_dist = 1.0 / dist;
   h.n = {dx.x * inv_dist, dx.y * inv_dist, dx.z * inv_dist};
   h.li = dist * lever;
   h.lj = dist - h.li;
   rotate_strains_into_plane(h.gam_s, h.gam_b, h.n, h.live);
-  h.e_total = (dist - L0) * inv_L0;
-  h.eps_n = h.e_total - vp_n;
 
-  // the pressure-melting factor of a compressed neck, and the neck's height for its growth
+  // the pressure-melting factor
   h.fpm = splat(1.0);
-  if (a.creep_step && a.pressure_melting) {
-    const V sig = a.E * h.eps_n;
-    const double T_max = kIcePointK - 1e-3;
-    V Teff = a.temperature + a.melting_slope * (-sig);
-    Teff = sel(T_max < Teff, splat(T_max), Teff);
-    const V x = a.q_over_r * (inv_T - 1.0 / Teff);
+  if (melting) {
+    const V x = a.q_over_r * (inv_T - inv_Teff);
     const Mask active = sig < 0.0;
     const Mask series = x < 0.02;
     const V f = 1.0 + x * (1.0 + x * (0.5 + x * (1.0 / 6.0 + x * (1.0 / 24.0))));
@@ -345,11 +362,6 @@ inline void form_head_rest(const BondKernelArgs& a, double inv_T, const V3& pi, 
       for (int l = 0; l < W; ++l)
         if (need_exp[l]) h.fpm[l] = std::exp(x[l]);
   }
-  if (a.creep_step && a.growth) {
-    V h2 = cap * cap - rb * rb;
-    h2 = sel(h2 < 0.0, splat(0.0), h2);
-    h.h_grow = vsqrt(h2);
-  }
 }
 
 inline void form_head(const BondKernelArgs& a, double inv_T, std::size_t b0, std::size_t begin, std::size_t end,
@@ -357,14 +369,18 @@ inline void form_head(const BondKernelArgs& a, double inv_T, std::size_t b0, std
   h.whole = b0 >= begin && b0 + W <= end;  // W consecutive bonds of the range
   if (h.whole) whole_block_lanes(a, b0, h);
   else form_lanes(a, b0, begin, end, h);
+  // the positions first, and the root of the distance at once: the head's longest chain starts
+  // there, and the other rows and the state load while it runs
   const V3 pi = grain_rows(a.pos, h.gi, h.rows), pj = grain_rows(a.pos, h.gj, h.rows);
+  const V3 dx = sub(pj, pi);
+  const V dist = vsqrt(sqnorm(dx));
   h.vi = grain_rows(a.vel, h.gi, h.rows);
   h.vj = grain_rows(a.vel, h.gj, h.rows);
   h.wi = grain_rows(a.angvel, h.gi, h.rows);
   h.wj = grain_rows(a.angvel, h.gj, h.rows);
   double* const state = &a.tiles[0].field[0][0];
   load_state(state, h.kd, h.whole, h.f0, 0, kFields);
-  form_head_rest(a, inv_T, pi, pj, h);
+  form_head_rest(a, inv_T, dx, dist, h);
 }
 
 }  // namespace
