@@ -324,11 +324,6 @@ inline void form_head_rest(const BondKernelArgs& a, double inv_T, const V3& dx, 
   const V* f0 = h.f0;
   const V rb = f0[0], L0 = f0[1], cap = f0[2], vp_n = f0[11], inv_L0 = f0[12], lever = f0[kLeverField];
   const bool melting = a.creep_step && a.pressure_melting;
-  if (a.creep_step && a.growth) {  // the neck's height for its growth (from the state alone)
-    V h2 = cap * cap - rb * rb;
-    h2 = sel(h2 < 0.0, splat(0.0), h2);
-    h.h_grow = vsqrt(h2);
-  }
   const V inv_dist = 1.0 / dist;
   h.e_total = (dist - L0) * inv_L0;
   h.eps_n = h.e_total - vp_n;
@@ -361,6 +356,13 @@ inline void form_head_rest(const BondKernelArgs& a, double inv_T, const V3& dx, 
     if (any(need_exp))
       for (int l = 0; l < W; ++l)
         if (need_exp[l]) h.fpm[l] = std::exp(x[l]);
+  }
+  // the neck's height for its growth last: its root, from the state alone, would otherwise take
+  // the divider before the chain above
+  if (a.creep_step && a.growth) {
+    V h2 = cap * cap - rb * rb;
+    h2 = sel(h2 < 0.0, splat(0.0), h2);
+    h.h_grow = vsqrt(h2);
   }
 }
 
