@@ -262,7 +262,9 @@ struct Head {
 
 // A whole block's lanes (W consecutive bonds of one tile): the pairs and intact flags of all
 // lanes by one vector load each, in place of the lane-by-lane loop below (about 30 scalar
-// instructions a lane). The same values as that loop.
+// instructions a lane). The same values as that loop. (With the offsets and the order of
+// form_head below: x1.07-1.12 of the whole bonded step at 20,000 grains, 1 thread, in-process,
+// session 19.)
 inline void whole_block_lanes(const BondKernelArgs& a, std::size_t b0, Head& h) {
   typedef unsigned long long U __attribute__((vector_size(8 * W)));
   typedef std::uint8_t Bytes __attribute__((vector_size(W)));
