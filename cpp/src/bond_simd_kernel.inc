@@ -142,6 +142,21 @@ inline V3 gather3_rows(const double* base, const long long* off) {
 constexpr int kFields = kBondStateDoubles + 2;
 constexpr std::size_t kPrefetchBlocks = 4;
 constexpr std::size_t kPrefetchTiles = kPrefetchBlocks * W / kBondTile > 0 ? kPrefetchBlocks * W / kBondTile : 1;
+// The prefetched tile's lines in four groups, issued at four points of a block (before its
+// head, its creep, its stresses and its stores) instead of all at its start: a burst of 17
+// prefetches fills the core's line fill buffers (10-12) and the kernel stalls on the burst's
+// tail (perf put 12 % of the block's samples on the prefetch loop). Spread out: x1.04-1.08 at
+// 20,000 grains, x1.01-1.04 at 5,000, 1 thread, in-process against nulls of x0.99-1.01
+// (benchmarks/README.md session 20).
+constexpr std::size_t kTileLines = sizeof(BondTile) / 64;
+static_assert(sizeof(BondTile) % 64 == 0, "a tile is whole cache lines");
+constexpr int kPrefetchGroups = 4;
+constexpr std::size_t prefetch_group_end(int g) { return (kTileLines * g + kPrefetchGroups - 1) / kPrefetchGroups; }
+inline void prefetch_group(const char* tile, int g) {
+  if (!tile) return;
+  for (std::size_t line = prefetch_group_end(g); line < prefetch_group_end(g + 1); ++line)
+    __builtin_prefetch(tile + 64 * line);
+}
 static_assert(kBondTile % W == 0, "a block of W consecutive bonds from a multiple of W lies in one tile");
 
 // Where field c of bond k is: tile_offset(k) + c * kBondTile doubles after field 0 of tile 0.
@@ -408,10 +423,10 @@ BondKernelSums SNOWDEM_SIMD_NAME(const BondKernelArgs& a, std::size_t begin, std
     // the bond tiles a few blocks ahead, line by line: a block's first touch of its tile
     // otherwise waits on memory once the bonds no longer fit in the caches (past the range's end
     // too: the next range, often this thread's next chunk, starts there)
-    if (b0 % kBondTile == 0 && (b0 / kBondTile + kPrefetchTiles + 1) * kBondTile <= a.n_bonds) {
-      const char* p = reinterpret_cast<const char*>(a.tiles + b0 / kBondTile + kPrefetchTiles);
-      for (std::size_t off = 0; off < sizeof(BondTile); off += 64) __builtin_prefetch(p + off);
-    }
+    const char* ahead = b0 % kBondTile == 0 && (b0 / kBondTile + kPrefetchTiles + 1) * kBondTile <= a.n_bonds
+                            ? reinterpret_cast<const char*>(a.tiles + b0 / kBondTile + kPrefetchTiles)
+                            : nullptr;
+    prefetch_group(ahead, 0);
     const Head& hd = heads[turn];
     if (!kHeadAhead) form_head(a, inv_T, b0, begin, end, heads[0]);
     else if (b0 + W < end) form_head(a, inv_T, b0 + W, begin, end, heads[turn ^ 1]);
@@ -444,6 +459,7 @@ BondKernelSums SNOWDEM_SIMD_NAME(const BondKernelArgs& a, std::size_t begin, std
     const V e_total = hd.e_total;
     V eps_n = hd.eps_n;
 
+    prefetch_group(ahead, 1);
     // ---- creep (eq. 12), with the pressure-melting factor of a compressed neck; with multi-rate
     // creep not in the steps between creep updates
     V w = splat(0.0);  // creep work
@@ -498,6 +514,7 @@ BondKernelSums SNOWDEM_SIMD_NAME(const BondKernelArgs& a, std::size_t begin, std
       }
     }
 
+    prefetch_group(ahead, 2);
     // ---- stresses (eq. 13, corrected), forces and moments (eqs. 14-15)
     const V A2 = area(rb);
     const V sn = E * eps_n;
@@ -528,6 +545,7 @@ BondKernelSums SNOWDEM_SIMD_NAME(const BondKernelArgs& a, std::size_t begin, std
       mode = tension ? (normal ? msplat(1) : msplat(2)) : (compression ? msplat(3) : msplat(0));
     }
 
+    prefetch_group(ahead, 3);
     // ---- stores (intact lanes only)
     bool all_live = true;
     for (int l = 0; l < W; ++l) all_live &= live[l];
