@@ -280,6 +280,19 @@ void System::bond_forces_() {
             continue;
           }
         }
+        // a broken bond whose grains are apart and were not touching (most broken bonds, in most
+        // steps) needs its grains, their distance and its contact history only: the same test as
+        // the collision contact's below, without a copy of the whole record or the division for the
+        // direction (x1.04-1.06 of a step with 28 % of the bonds broken, session 20)
+        if (!bonds_.intact(k)) {
+          const std::uint32_t i = bonds_.first(k), j = bonds_.second(k);
+          const ContactHistory& c = bond_history_[k].contact;
+          const double overlap = st_.radius[i] + st_.radius[j] - (st_.pos[j] - st_.pos[i]).norm();
+          if (overlap - c.offset <= 0.0 && !(c.flags & ContactHistory::kTouching)) {
+            bond_F_[k].setZero(); bond_Ti_[k].setZero(); bond_Tj_[k].setZero();
+            continue;
+          }
+        }
         // the scalar kernel works on a copy of the bond's record, written back where it changed
         Bond b = bonds_.get(k);
         const std::uint32_t i = b.i, j = b.j;

@@ -196,15 +196,16 @@ inline bool any(Mask m) { return SNOWDEM_SIMD_ANY(m) != 0; }
 inline V area(V r) { return kPi * r * r; }
 
 // relax_cubic of bond.hpp (k = 2 M^3 C dt, s2 = e_tr^2): the series where it is exact, the
-// division and square root only when a lane needs them; x_max gathers the largest x lane by lane.
-// A zero strain needs no select: x = 0 gives the ratio 1 and q and released +0.0, the scalar values.
-inline V relax_cubic(V k, V s2, V& q, V& released, V& x_max) {
+// division and square root only when an intact lane needs them; x_max gathers the largest x lane
+// by lane. A zero strain needs no select: x = 0 gives the ratio 1 and q and released +0.0, the
+// scalar values.
+inline V relax_cubic(V k, V s2, Mask live, V& q, V& released, V& x_max) {
   const V x = k * s2;
   x_max = sel(x > x_max, x, x_max);
   const Mask series = x < kRelaxSeriesLimit;
   q = x * (0.5 - x * (0.375 - x * (0.3125 - x * 0.2734375)));
   V r = 1.0 - q;
-  if (any(~series)) {
+  if (any(~series & live)) {
     const V r_root = 1.0 / vsqrt(1.0 + x);
     r = sel(series, r, r_root);
     q = sel(series, q, 1.0 - r_root);
@@ -225,7 +226,7 @@ inline void restore_lane(V3& r, const V3& u, V len2, int l) {
   const double f = std::sqrt(len2[l] / new2);
   r.x[l] = u.x[l] * f; r.y[l] = u.y[l] * f; r.z[l] = u.z[l] * f;
 }
-inline void rotate_strains_into_plane(V3& s, V3& b, const V3& n, const bool* live) {
+inline void rotate_strains_into_plane(V3& s, V3& b, const V3& n, const bool* live, Mask live_m) {
   const V ls2 = sqnorm(s), lb2 = sqnorm(b);
   const V ds = dot(n, s), db = dot(n, b);
   const V3 us = sub(s, mul(n, ds)), ub = sub(b, mul(n, db));
@@ -235,7 +236,7 @@ inline void rotate_strains_into_plane(V3& s, V3& b, const V3& n, const bool* liv
   const V ys = ds * ds * (pb * q), yb = db * db * (ps * q);
   V3 rs = mul(us, 1.0 + ys * (0.5 + 0.375 * ys)), rb = mul(ub, 1.0 + yb * (0.5 + 0.375 * yb));
   const Mask slow_s = ~(ys < kPlaneSeriesLimit), slow_b = ~(yb < kPlaneSeriesLimit);
-  if (any(slow_s | slow_b))
+  if (any((slow_s | slow_b) & live_m))
     for (int l = 0; l < W; ++l) {
       if (!live[l]) continue;
       if (slow_s[l]) restore_lane(rs, us, ls2, l);
@@ -269,6 +270,7 @@ inline V3 grain_rows(const double* base, const long long* off, bool rows) {
 struct Head {
   long long kd[W], kk[W], gi[W], gj[W];
   bool live[W];
+  Mask live_m;  // the same as lane masks
   bool rows, whole;
   V f0[kFields];  // the state as loaded (its strains 4-6 and 8-10 before the turn that gam_s, gam_b hold)
   V3 n, gam_s, gam_b, vi, vj, wi, wj;
@@ -301,7 +303,8 @@ inline void whole_block_lanes(const BondKernelArgs& a, std::size_t b0, Head& h) 
   const Mask kk = msplat(static_cast<long long>(b0)) + lane, kd = msplat(tile_offset(b0)) + lane;
   __builtin_memcpy(h.kk, &kk, sizeof(Mask));
   __builtin_memcpy(h.kd, &kd, sizeof(Mask));
-  const Bytes live = __builtin_convertvector((intact & low) != 0, Bytes) & 1;
+  h.live_m = (Mask)((intact & low) != 0);
+  const Bytes live = __builtin_convertvector(h.live_m, Bytes) & 1;
   __builtin_memcpy(h.live, &live, W);
   // a fourth double after every lane's row: no lane's grain is the last one (3 g < 3 (n - 1))
   const Mask g = gi > gj ? gi : gj;
@@ -323,6 +326,7 @@ inline void form_lanes(const BondKernelArgs& a, std::size_t b0, std::size_t begi
     const std::size_t lane = k % kBondTile;
     const std::uint32_t i = tile.pair[lane][0], j = tile.pair[lane][1];
     h.live[l] = tile.intact[lane][0] != 0;  // broken lanes compute but store nothing
+    h.live_m[l] = h.live[l] ? -1 : 0;
     h.gi[l] = 3LL * i;
     h.gj[l] = 3LL * j;
     // (no std::max: nothing inline from the standard library in these translation units)
@@ -359,7 +363,7 @@ inline void form_head_rest(const BondKernelArgs& a, double inv_T, const V3& dx, 
   h.n = {dx.x * inv_dist, dx.y * inv_dist, dx.z * inv_dist};
   h.li = dist * lever;
   h.lj = dist - h.li;
-  rotate_strains_into_plane(h.gam_s, h.gam_b, h.n, h.live);
+  rotate_strains_into_plane(h.gam_s, h.gam_b, h.n, h.live, h.live_m);
 
   // the pressure-melting factor
   h.fpm = splat(1.0);
@@ -369,7 +373,7 @@ inline void form_head_rest(const BondKernelArgs& a, double inv_T, const V3& dx, 
     const Mask series = x < 0.02;
     const V f = 1.0 + x * (1.0 + x * (0.5 + x * (1.0 / 6.0 + x * (1.0 / 24.0))));
     h.fpm = sel(active, f, h.fpm);
-    const Mask need_exp = active & ~series;
+    const Mask need_exp = active & ~series & h.live_m;
     if (any(need_exp))
       for (int l = 0; l < W; ++l)
         if (need_exp[l]) h.fpm[l] = std::exp(x[l]);
@@ -433,6 +437,7 @@ BondKernelSums SNOWDEM_SIMD_NAME(const BondKernelArgs& a, std::size_t begin, std
     const long long* kd = hd.kd;
     const long long* kk = hd.kk;
     const bool* live = hd.live;
+    const Mask live_m = hd.live_m;
     const bool whole = hd.whole;
     const V3 vi = hd.vi, vj = hd.vj, wi = hd.wi, wj = hd.wj;
     const V* f0 = hd.f0;
@@ -470,22 +475,22 @@ BondKernelSums SNOWDEM_SIMD_NAME(const BondKernelArgs& a, std::size_t begin, std
       const V ku = a.k_uniaxial * fpm, ks = a.k_shear * fpm;
       const V e_tr = eps_n;
       V q, released;
-      relax_cubic(ku, e_tr * e_tr, q, released, x_block);
+      relax_cubic(ku, e_tr * e_tr, live_m, q, released, x_block);
       const V dvp = e_tr * q;
       vp_n = vp_n + dvp;
       eps_n = e_total - vp_n;
       w = 0.5 * E * released * A * L0;
-      gam_s = mul(gam_s, relax_cubic(ks, sqnorm(gam_s), q, released, x_block));
+      gam_s = mul(gam_s, relax_cubic(ks, sqnorm(gam_s), live_m, q, released, x_block));
       w = w + 0.5 * G * released * A * L0;
-      gam_t = gam_t * relax_cubic(ks, gam_t * gam_t, q, released, x_block);
+      gam_t = gam_t * relax_cubic(ks, gam_t * gam_t, live_m, q, released, x_block);
       w = w + 0.5 * G * released * (0.5 * A) * L0;
-      gam_b = mul(gam_b, relax_cubic(ku, sqnorm(gam_b), q, released, x_block));
+      gam_b = mul(gam_b, relax_cubic(ku, sqnorm(gam_b), live_m, q, released, x_block));
       w = w + 0.5 * E * released * (0.25 * A) * L0;
       if (a.growth) {  // neck growth by pressure sintering (eq. 16)
         const V R = cap;
         const V rcap = a.max_radius_ratio * R;
         const Mask grow = (dvp < 0.0) & (rb < rcap);
-        if (any(grow)) {  // grown_neck_radius of bond.hpp: the series, the rest lane by lane
+        if (any(grow & live_m)) {  // grown_neck_radius of bond.hpp: the series, the rest lane by lane
           const V h = hd.h_grow;
           const V d = dvp * L0 * a.growth_factor;
           const V h_new = h + d;
@@ -494,7 +499,7 @@ BondKernelSums SNOWDEM_SIMD_NAME(const BondKernelArgs& a, std::size_t begin, std
           V f = 1.0 + g;
           V rnew = rb + rb * g;
           const Mask series = (h_new > 0.0) & (z < kGrowthSeriesLimit) & ~(rnew > rcap);
-          const Mask slow = grow & ~series;
+          const Mask slow = grow & ~series & live_m;
           if (any(slow))
             for (int l = 0; l < W; ++l) {
               if (!slow[l]) continue;
@@ -546,18 +551,19 @@ BondKernelSums SNOWDEM_SIMD_NAME(const BondKernelArgs& a, std::size_t begin, std
     }
 
     prefetch_group(ahead, 3);
-    // ---- stores (intact lanes only)
-    bool all_live = true;
-    for (int l = 0; l < W; ++l) all_live &= live[l];
+    // ---- stores (the intact lanes' results)
     {
-      const V f1[kBondStateDoubles] = {rb, L0, cap, eps_n, gam_s.x, gam_s.y, gam_s.z, gam_t,
-                                       gam_b.x, gam_b.y, gam_b.z, vp_n, inv_L0};
-      // whole vectors only if every lane is intact. Only what changes goes back: the strains
-      // (fields 3-10: eps_n, gam_s, gam_t, gam_b) every step, the neck radius (0) and the
-      // viscoplastic normal strain (11) in creep updates; length, cap radius and 1 / length never.
-      const bool full = whole && all_live;
-      if (a.creep_step) store_state(state, kd, full, live, f1, 0, 1);
-      store_state(state, kd, full, live, f1, 3, a.creep_step ? 9 : 8);
+      V f1[kBondStateDoubles] = {rb, L0, cap, eps_n, gam_s.x, gam_s.y, gam_s.z, gam_t,
+                                 gam_b.x, gam_b.y, gam_b.z, vp_n, inv_L0};
+      // Only what changes goes back: the strains (fields 3-10: eps_n, gam_s, gam_t, gam_b) every
+      // step, the neck radius (0) and the viscoplastic normal strain (11) in creep updates; length,
+      // cap radius and 1 / length never. A whole block stores whole vectors, its broken lanes
+      // with their state as loaded (so nothing of theirs changes): lane-by-lane stores for every
+      // block with a broken bond made a step with 28 % of the bonds broken 2x slower (session 20).
+      if (whole && any(~live_m))
+        for (int c = 0; c < kBondStateDoubles; ++c) f1[c] = sel(live_m, f1[c], f0[c]);
+      if (a.creep_step) store_state(state, kd, whole, live, f1, 0, 1);
+      store_state(state, kd, whole, live, f1, 3, a.creep_step ? 9 : 8);
     }
     if (whole) {  // whole rows; a lane broken before this step gets its rows from the caller's contact code
       store_rows3(a.F + 3 * b0, F);
@@ -572,9 +578,9 @@ BondKernelSums SNOWDEM_SIMD_NAME(const BondKernelArgs& a, std::size_t begin, std
     }
     if (a.creep_step) {  // each intact bond once (a short block's repeated lanes add +0.0, which changes no sum)
       V& sums = creep_sums[(b0 / W) % kCreepVectors];
-      if (whole && all_live) {
-        sums = sums + w;
-        x_max = sel(x_block > x_max, x_block, x_max);
+      if (whole) {  // (a broken lane adds +0.0)
+        sums = sums + sel(live_m, w, splat(0.0));
+        x_max = sel(live_m & (x_block > x_max), x_block, x_max);
       } else {
         Mask counted;
         for (int l = 0; l < W; ++l) counted[l] = live[l] && b0 + l >= begin && b0 + l < end ? -1 : 0;
@@ -582,9 +588,9 @@ BondKernelSums SNOWDEM_SIMD_NAME(const BondKernelArgs& a, std::size_t begin, std
         x_max = sel(counted & (x_block > x_max), x_block, x_max);
       }
     }
-    if (whole && all_live) {  // one narrowing store of the W failure modes
+    if (whole) {  // one narrowing store of the W failure modes (kBrokenBond in the broken lanes)
       typedef std::uint8_t Bytes __attribute__((vector_size(W)));
-      const Bytes m8 = __builtin_convertvector(mode, Bytes);
+      const Bytes m8 = __builtin_convertvector(live_m ? mode : msplat(kBrokenBond), Bytes);
       __builtin_memcpy(a.mode + b0, &m8, W);
     } else {
       for (int l = 0; l < W; ++l) a.mode[kk[l]] = live[l] ? static_cast<std::uint8_t>(mode[l]) : kBrokenBond;
