@@ -163,7 +163,9 @@ def quartiles(x):
 def markdown(results, meta):
     L = ["# snowdem and LAMMPS in alternating slices on one core", "",
          f"Written by `python benchmarks/peers/interleaved.py` on {meta['time']} ({meta['cpu']}, "
-         f"both processes pinned to cpu {meta['cpu_index']}; 1-min load average {meta['load_average_at_start']:.1f} "
+         + (f"both processes pinned to cpu {meta['cpu_index']}" if meta["cpu_index"] is not None
+            else "not pinned (no taskset)")
+         + f"; 1-min load average {meta['load_average_at_start']:.1f} "
          f"at start). Scene of run.py (common.py); snowdem with the full ice bond and creep every step, "
          "LAMMPS with harmonic bonds (lammps_scene.py), 1 MPI rank; slices of about "
          f"{meta['slice_seconds']:g} s, alternating, the order swapped every pair.", "",
@@ -199,7 +201,8 @@ def main():
         sys.exit("lmp not found: apt-get install lammps (or run benchmarks/peers/run.py once, which installs it)")
     os.makedirs(args.workdir, exist_ok=True)
     meta = {"benchmark": "interleaved", "time": datetime.datetime.now().isoformat(timespec="seconds"),
-            "cpu": common.cpu_model(), "cpu_index": args.cpu, "load_average_at_start": os.getloadavg()[0],
+            "cpu": common.cpu_model(), "cpu_index": args.cpu if shutil.which("taskset") else None,
+            "load_average_at_start": os.getloadavg()[0],
             "slice_seconds": args.slice_seconds, "warmup": args.warmup, "seed": args.seed}
     results = []
     for n in args.sizes:

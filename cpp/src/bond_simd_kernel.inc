@@ -558,8 +558,9 @@ BondKernelSums SNOWDEM_SIMD_NAME(const BondKernelArgs& a, std::size_t begin, std
       // Only what changes goes back: the strains (fields 3-10: eps_n, gam_s, gam_t, gam_b) every
       // step, the neck radius (0) and the viscoplastic normal strain (11) in creep updates; length,
       // cap radius and 1 / length never. A whole block stores whole vectors, its broken lanes
-      // with their state as loaded (so nothing of theirs changes): lane-by-lane stores for every
-      // block with a broken bond made a step with 28 % of the bonds broken 2x slower (session 20).
+      // with their state as loaded (so nothing of theirs changes), in place of lane-by-lane
+      // stores in every block with a broken bond (with the slow paths asked for the intact lanes
+      // only, above: x1.45 of a step with 28 % of the bonds broken, session 20).
       if (whole && any(~live_m))
         for (int c = 0; c < kBondStateDoubles; ++c) f1[c] = sel(live_m, f1[c], f0[c]);
       if (a.creep_step) store_state(state, kd, whole, live, f1, 0, 1);
