@@ -301,14 +301,10 @@ void System::bond_forces_() {
         const Vec3 n = dx * (1.0 / dist);
         const double ri = st_.radius[i], rj = st_.radius[j];
         if (!b.intact) {
-          // collision contact of a broken pair
+          // collision contact of a broken pair (one that is apart and not touching left above)
           BondHistory& hist = bond_history_[k];
           ContactKinematics kin;
           kin.overlap = ri + rj - dist;
-          if (kin.overlap - hist.contact.offset <= 0.0 && !(hist.contact.flags & ContactHistory::kTouching)) {
-            bond_F_[k].setZero(); bond_Ti_[k].setZero(); bond_Tj_[k].setZero();
-            continue;
-          }
           kin.n = n;
           const double li = ri - 0.5 * kin.overlap, lj = rj - 0.5 * kin.overlap;
           kin.vrel = (st_.vel[j] - st_.angvel[j].cross(lj * n)) - (st_.vel[i] + st_.angvel[i].cross(li * n));

@@ -75,11 +75,11 @@ inline V3 gather3(const double* base, const long long* off) {
   }
   return r;
 }
-inline void scatter(double* base, const long long* off, V v, const bool* live) {
+inline void scatter(double* base, const long long* off, V v, Mask live) {
   for (int l = 0; l < W; ++l)
     if (live[l]) base[off[l]] = v[l];
 }
-inline void scatter3(double* base, const long long* off, const V3& v, const bool* live) {
+inline void scatter3(double* base, const long long* off, const V3& v, Mask live) {
   for (int l = 0; l < W; ++l) {
     if (!live[l]) continue;
     base[off[l]] = v.x[l];
@@ -176,7 +176,7 @@ inline void load_state(const double* base, const long long* kd, bool full, V* f,
   }
 }
 // ... and back (a short block: the intact lanes only)
-inline void store_state(double* base, const long long* kd, bool full, const bool* live, const V* f, int first,
+inline void store_state(double* base, const long long* kd, bool full, Mask live, const V* f, int first,
                         int count) {
   if (full) {
 #pragma GCC unroll 16
@@ -226,7 +226,7 @@ inline void restore_lane(V3& r, const V3& u, V len2, int l) {
   const double f = std::sqrt(len2[l] / new2);
   r.x[l] = u.x[l] * f; r.y[l] = u.y[l] * f; r.z[l] = u.z[l] * f;
 }
-inline void rotate_strains_into_plane(V3& s, V3& b, const V3& n, const bool* live, Mask live_m) {
+inline void rotate_strains_into_plane(V3& s, V3& b, const V3& n, Mask live) {
   const V ls2 = sqnorm(s), lb2 = sqnorm(b);
   const V ds = dot(n, s), db = dot(n, b);
   const V3 us = sub(s, mul(n, ds)), ub = sub(b, mul(n, db));
@@ -236,7 +236,7 @@ inline void rotate_strains_into_plane(V3& s, V3& b, const V3& n, const bool* liv
   const V ys = ds * ds * (pb * q), yb = db * db * (ps * q);
   V3 rs = mul(us, 1.0 + ys * (0.5 + 0.375 * ys)), rb = mul(ub, 1.0 + yb * (0.5 + 0.375 * yb));
   const Mask slow_s = ~(ys < kPlaneSeriesLimit), slow_b = ~(yb < kPlaneSeriesLimit);
-  if (any((slow_s | slow_b) & live_m))
+  if (any((slow_s | slow_b) & live))
     for (int l = 0; l < W; ++l) {
       if (!live[l]) continue;
       if (slow_s[l]) restore_lane(rs, us, ls2, l);
@@ -269,8 +269,7 @@ inline V3 grain_rows(const double* base, const long long* off, bool rows) {
 // in the same order, so the results are the same to the bit.
 struct Head {
   long long kd[W], kk[W], gi[W], gj[W];
-  bool live[W];
-  Mask live_m;  // the same as lane masks
+  Mask live;  // intact lanes (-1); broken lanes compute but store nothing
   bool rows, whole;
   V f0[kFields];  // the state as loaded (its strains 4-6 and 8-10 before the turn that gam_s, gam_b hold)
   V3 n, gam_s, gam_b, vi, vj, wi, wj;
@@ -284,7 +283,6 @@ struct Head {
 // session 19.)
 inline void whole_block_lanes(const BondKernelArgs& a, std::size_t b0, Head& h) {
   typedef unsigned long long U __attribute__((vector_size(8 * W)));
-  typedef std::uint8_t Bytes __attribute__((vector_size(W)));
   const BondTile& tile = a.tiles[b0 / kBondTile];
   const std::size_t lane0 = b0 % kBondTile;
   U pair, intact;  // lane l: grain i in the low 32 bits, j in the high ones; the flag, its padding
@@ -303,9 +301,7 @@ inline void whole_block_lanes(const BondKernelArgs& a, std::size_t b0, Head& h) 
   const Mask kk = msplat(static_cast<long long>(b0)) + lane, kd = msplat(tile_offset(b0)) + lane;
   __builtin_memcpy(h.kk, &kk, sizeof(Mask));
   __builtin_memcpy(h.kd, &kd, sizeof(Mask));
-  h.live_m = (Mask)((intact & low) != 0);
-  const Bytes live = __builtin_convertvector(h.live_m, Bytes) & 1;
-  __builtin_memcpy(h.live, &live, W);
+  h.live = (Mask)((intact & low) != 0);
   // a fourth double after every lane's row: no lane's grain is the last one (3 g < 3 (n - 1))
   const Mask g = gi > gj ? gi : gj;
   h.rows = !any(g >= msplat(3 * (static_cast<long long>(a.n_grains) - 1)));
@@ -325,8 +321,7 @@ inline void form_lanes(const BondKernelArgs& a, std::size_t b0, std::size_t begi
     const BondTile& tile = a.tiles[k / kBondTile];
     const std::size_t lane = k % kBondTile;
     const std::uint32_t i = tile.pair[lane][0], j = tile.pair[lane][1];
-    h.live[l] = tile.intact[lane][0] != 0;  // broken lanes compute but store nothing
-    h.live_m[l] = h.live[l] ? -1 : 0;
+    h.live[l] = tile.intact[lane][0] != 0 ? -1 : 0;
     h.gi[l] = 3LL * i;
     h.gj[l] = 3LL * j;
     // (no std::max: nothing inline from the standard library in these translation units)
@@ -363,7 +358,7 @@ inline void form_head_rest(const BondKernelArgs& a, double inv_T, const V3& dx, 
   h.n = {dx.x * inv_dist, dx.y * inv_dist, dx.z * inv_dist};
   h.li = dist * lever;
   h.lj = dist - h.li;
-  rotate_strains_into_plane(h.gam_s, h.gam_b, h.n, h.live, h.live_m);
+  rotate_strains_into_plane(h.gam_s, h.gam_b, h.n, h.live);
 
   // the pressure-melting factor
   h.fpm = splat(1.0);
@@ -373,7 +368,7 @@ inline void form_head_rest(const BondKernelArgs& a, double inv_T, const V3& dx, 
     const Mask series = x < 0.02;
     const V f = 1.0 + x * (1.0 + x * (0.5 + x * (1.0 / 6.0 + x * (1.0 / 24.0))));
     h.fpm = sel(active, f, h.fpm);
-    const Mask need_exp = active & ~series & h.live_m;
+    const Mask need_exp = active & ~series & h.live;
     if (any(need_exp))
       for (int l = 0; l < W; ++l)
         if (need_exp[l]) h.fpm[l] = std::exp(x[l]);
@@ -436,8 +431,7 @@ BondKernelSums SNOWDEM_SIMD_NAME(const BondKernelArgs& a, std::size_t begin, std
     else if (b0 + W < end) form_head(a, inv_T, b0 + W, begin, end, heads[turn ^ 1]);
     const long long* kd = hd.kd;
     const long long* kk = hd.kk;
-    const bool* live = hd.live;
-    const Mask live_m = hd.live_m;
+    const Mask live = hd.live;
     const bool whole = hd.whole;
     const V3 vi = hd.vi, vj = hd.vj, wi = hd.wi, wj = hd.wj;
     const V* f0 = hd.f0;
@@ -475,22 +469,22 @@ BondKernelSums SNOWDEM_SIMD_NAME(const BondKernelArgs& a, std::size_t begin, std
       const V ku = a.k_uniaxial * fpm, ks = a.k_shear * fpm;
       const V e_tr = eps_n;
       V q, released;
-      relax_cubic(ku, e_tr * e_tr, live_m, q, released, x_block);
+      relax_cubic(ku, e_tr * e_tr, live, q, released, x_block);
       const V dvp = e_tr * q;
       vp_n = vp_n + dvp;
       eps_n = e_total - vp_n;
       w = 0.5 * E * released * A * L0;
-      gam_s = mul(gam_s, relax_cubic(ks, sqnorm(gam_s), live_m, q, released, x_block));
+      gam_s = mul(gam_s, relax_cubic(ks, sqnorm(gam_s), live, q, released, x_block));
       w = w + 0.5 * G * released * A * L0;
-      gam_t = gam_t * relax_cubic(ks, gam_t * gam_t, live_m, q, released, x_block);
+      gam_t = gam_t * relax_cubic(ks, gam_t * gam_t, live, q, released, x_block);
       w = w + 0.5 * G * released * (0.5 * A) * L0;
-      gam_b = mul(gam_b, relax_cubic(ku, sqnorm(gam_b), live_m, q, released, x_block));
+      gam_b = mul(gam_b, relax_cubic(ku, sqnorm(gam_b), live, q, released, x_block));
       w = w + 0.5 * E * released * (0.25 * A) * L0;
       if (a.growth) {  // neck growth by pressure sintering (eq. 16)
         const V R = cap;
         const V rcap = a.max_radius_ratio * R;
         const Mask grow = (dvp < 0.0) & (rb < rcap);
-        if (any(grow & live_m)) {  // grown_neck_radius of bond.hpp: the series, the rest lane by lane
+        if (any(grow & live)) {  // grown_neck_radius of bond.hpp: the series, the rest lane by lane
           const V h = hd.h_grow;
           const V d = dvp * L0 * a.growth_factor;
           const V h_new = h + d;
@@ -499,7 +493,7 @@ BondKernelSums SNOWDEM_SIMD_NAME(const BondKernelArgs& a, std::size_t begin, std
           V f = 1.0 + g;
           V rnew = rb + rb * g;
           const Mask series = (h_new > 0.0) & (z < kGrowthSeriesLimit) & ~(rnew > rcap);
-          const Mask slow = grow & ~series & live_m;
+          const Mask slow = grow & ~series & live;
           if (any(slow))
             for (int l = 0; l < W; ++l) {
               if (!slow[l]) continue;
@@ -561,8 +555,8 @@ BondKernelSums SNOWDEM_SIMD_NAME(const BondKernelArgs& a, std::size_t begin, std
       // with their state as loaded (so nothing of theirs changes), in place of lane-by-lane
       // stores in every block with a broken bond (with the slow paths asked for the intact lanes
       // only, above: x1.45 of a step with 28 % of the bonds broken, session 20).
-      if (whole && any(~live_m))
-        for (int c = 0; c < kBondStateDoubles; ++c) f1[c] = sel(live_m, f1[c], f0[c]);
+      if (whole && any(~live))
+        for (int c = 0; c < kBondStateDoubles; ++c) f1[c] = sel(live, f1[c], f0[c]);
       if (a.creep_step) store_state(state, kd, whole, live, f1, 0, 1);
       store_state(state, kd, whole, live, f1, 3, a.creep_step ? 9 : 8);
     }
@@ -580,8 +574,8 @@ BondKernelSums SNOWDEM_SIMD_NAME(const BondKernelArgs& a, std::size_t begin, std
     if (a.creep_step) {  // each intact bond once (a short block's repeated lanes add +0.0, which changes no sum)
       V& sums = creep_sums[(b0 / W) % kCreepVectors];
       if (whole) {  // (a broken lane adds +0.0)
-        sums = sums + sel(live_m, w, splat(0.0));
-        x_max = sel(live_m & (x_block > x_max), x_block, x_max);
+        sums = sums + sel(live, w, splat(0.0));
+        x_max = sel(live & (x_block > x_max), x_block, x_max);
       } else {
         Mask counted;
         for (int l = 0; l < W; ++l) counted[l] = live[l] && b0 + l >= begin && b0 + l < end ? -1 : 0;
@@ -591,7 +585,7 @@ BondKernelSums SNOWDEM_SIMD_NAME(const BondKernelArgs& a, std::size_t begin, std
     }
     if (whole) {  // one narrowing store of the W failure modes (kBrokenBond in the broken lanes)
       typedef std::uint8_t Bytes __attribute__((vector_size(W)));
-      const Bytes m8 = __builtin_convertvector(live_m ? mode : msplat(kBrokenBond), Bytes);
+      const Bytes m8 = __builtin_convertvector(live ? mode : msplat(kBrokenBond), Bytes);
       __builtin_memcpy(a.mode + b0, &m8, W);
     } else {
       for (int l = 0; l < W; ++l) a.mode[kk[l]] = live[l] ? static_cast<std::uint8_t>(mode[l]) : kBrokenBond;
