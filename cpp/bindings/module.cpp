@@ -529,6 +529,12 @@ PYBIND11_MODULE(_core, m) {
       // contacts and bonds
       .def_property_readonly("n_contacts", &System::contact_count)
       .def_property_readonly("n_bonds", [](const System& s) { return s.bonds().size(); })
+      .def_property_readonly("bond_compactions", &System::bond_compactions,
+                             "How often the bonds were reordered, broken ones behind the intact ones (a diagnostic; "
+                             "bond_arrays keeps the bonds' lasting order)")
+      .def_property_readonly("broken_tail", [](const System& s) {
+        return py::make_tuple(s.broken_tail_begin(), s.broken_tail_end());
+      }, "Slots [begin, end) of the bonds the last compaction put last, which the vectorised kernel skips")
       .def("bond_counts", [](const System& s) {
         BondCounts c = s.bond_counts();
         py::dict d;
@@ -547,26 +553,29 @@ PYBIND11_MODULE(_core, m) {
         py::array_t<double> vpn(nb), en(nb), formed(nb);
         py::array_t<int> intact(nb), failure(nb);
         auto P = pairs.mutable_unchecked<2>();
-        for (py::ssize_t k = 0; k < nb; ++k) {
-          const Bond bk = B.get(static_cast<std::size_t>(k));
+        // in the order of the bonds' lasting indices (the sample's order, then formation order),
+        // whatever order the System keeps them in (bond_order.cpp)
+        for (py::ssize_t slot = 0; slot < nb; ++slot) {
+          const Bond bk = B.get(static_cast<std::size_t>(slot));
+          const py::ssize_t k = s.bond_id(static_cast<std::size_t>(slot));
           P(k, 0) = bk.i;
           P(k, 1) = bk.j;
           radius.mutable_data()[k] = bk.radius;
           length.mutable_data()[k] = bk.length;
           double a, b2, c, d;
-          s.bond_stresses(static_cast<std::size_t>(k), a, b2, c, d);
+          s.bond_stresses(static_cast<std::size_t>(slot), a, b2, c, d);
           sn.mutable_data()[k] = a;
           ts.mutable_data()[k] = b2;
           tt.mutable_data()[k] = c;
           sb.mutable_data()[k] = d;
           // time since formation, to the fracture once broken (the Bond keeps no running age)
-          age.mutable_data()[k] = (bk.intact ? s.physical_time() : H[k].broken_at) - H[k].formed_at;
-          broken_at.mutable_data()[k] = H[k].broken_at;
+          age.mutable_data()[k] = (bk.intact ? s.physical_time() : H[slot].broken_at) - H[slot].formed_at;
+          broken_at.mutable_data()[k] = H[slot].broken_at;
           intact.mutable_data()[k] = bk.intact;
-          failure.mutable_data()[k] = H[k].failure;
+          failure.mutable_data()[k] = H[slot].failure;
           vpn.mutable_data()[k] = bk.vp_n;
           en.mutable_data()[k] = bk.eps_n;
-          formed.mutable_data()[k] = H[k].formed_at;
+          formed.mutable_data()[k] = H[slot].formed_at;
         }
         py::dict d;
         d["pairs"] = pairs; d["radius"] = radius; d["length"] = length;

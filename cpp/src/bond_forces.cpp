@@ -1,6 +1,7 @@
 // Bond kernel: strains from the grains' relative motion, creep, neck growth, stresses,
 // forces and moments, and fracture (see bond.hpp for the laws and their sources). A broken
-// bond stays in the bond list as an ordinary collision contact of its pair.
+// bond stays in the bond list as an ordinary collision contact of its pair (behind the intact
+// ones after a compaction: bond_order.cpp).
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
@@ -253,11 +254,25 @@ void System::bond_forces_() {
     std::size_t c, k_begin, k_end;
     while (bond_chunks_.next(t, c, k_begin, k_end)) {
       BondAcc& acc = chunk_acc[c];
-      double creep_sums[simd::kCreepLanes] = {};  // the scalar loop's partial sums, as the kernels' ones
+      // The chunk in three segments, any of them empty: before the broken tail (bond_order.cpp),
+      // in it, and after it (bonds formed since the last compaction). The kernel runs the first
+      // and the last; the tail is the loop's alone. Each segment's creep work is summed in its own
+      // kCreepLanes partial sums and the segments are added in order, by the kernel and by the
+      // scalar loop alike, so that both give the same sums.
+      const std::size_t t0 = std::clamp(broken_tail_begin_, k_begin, k_end);
+      const std::size_t t1 = std::clamp(broken_tail_end_, t0, k_end);
+      double segment_creep[3] = {};
+      double creep_sums[3][simd::kCreepLanes] = {};  // the scalar loop's partial sums, as the kernels' ones
       if (vec) {
-        const simd::BondKernelSums sums = kernel(a, k_begin, k_end);
-        acc.creep = sums.creep;
-        acc.x_max = sums.x_max;
+        auto run_kernel = [&](std::size_t begin, std::size_t end, double& creep) {
+          if (end <= begin) return;
+          const simd::BondKernelSums sums = kernel(a, begin, end);
+          creep = sums.creep;
+          acc.x_max = std::max(acc.x_max, sums.x_max);
+        };
+        run_kernel(k_begin, t0, segment_creep[0]);
+        if (t1 > t0) std::memset(&bond_mode_[t0], simd::kBrokenBond, t1 - t0);  // the loop's, intact or not
+        run_kernel(t1, k_end, segment_creep[2]);
       }
       for (std::size_t k = k_begin; k < k_end; ++k) {
         if (vec) {
@@ -389,7 +404,7 @@ void System::bond_forces_() {
             w += 0.5 * E * relax_vector(p, cubic, E, Cu, ku, dtp_creep, b.gam_b, gb_old, acc.x_max) *
                  bond_inertia_over_r2(rb) * L0;
           }
-          creep_sums[k % simd::kCreepLanes] += w;
+          creep_sums[(k >= t0) + (k >= t1)][k % simd::kCreepLanes] += w;
           if (p.growth && dvp < 0.0) {
             const double R = b.cap_radius;
             const double rcap = p.max_radius_ratio * R;
@@ -470,8 +485,11 @@ void System::bond_forces_() {
         bond_Ti_[k] = Ti;
         bond_Tj_[k] = Tj;
       }
-      if (!vec)
-        for (int s = 0; s < simd::kCreepLanes; ++s) acc.creep += creep_sums[s];
+      for (int g = 0; g < 3; ++g) {
+        if (!vec || g == 1)
+          for (int s = 0; s < simd::kCreepLanes; ++s) segment_creep[g] += creep_sums[g][s];
+        acc.creep += segment_creep[g];
+      }
     }
   }
   long healed = 0;

@@ -21,9 +21,11 @@ constexpr std::uint64_t kMagic = 0x534E4F5744454D31ULL;  // "SNOWDEM1"
 // 1 / length and the lever of grain i instead of a running age; 5: the creep time pending
 // (multi-rate creep) and the largest creep step so far; 6: Bond without the viscoplastic shear,
 // torsion and bending strains (nothing read them); 7: the largest (N - 1) x of multi-rate creep,
-// the steps gathered since the last creep update and the automatic interval
-constexpr std::uint32_t kStateVersion = 7;
-// Versions 4 (before multi-rate creep: no creep time pending), 5 and 6 are read too.
+// the steps gathered since the last creep update and the automatic interval; 8: the bonds' order
+// (bond_order.cpp): each slot's lasting index, the broken tail and the count of compactions
+constexpr std::uint32_t kStateVersion = 8;
+// Versions 4 (before multi-rate creep: no creep time pending), 5, 6 and 7 are read too (their
+// bonds in the order of their lasting indices, no tail).
 constexpr std::uint32_t kOldestStateVersion = 4;
 
 // Bond as versions 4 and 5 stored it: with the three unused viscoplastic strains after vp_n.
@@ -129,6 +131,8 @@ std::string System::save_state() const {
   w.pod(bond_law_.heal); w.pod(bond_law_.inv_time_scale); w.pod(bonds_healed_);
   w.pod(creep_pending_); w.pod(creep_x_max_);
   w.pod(creep_split_max_); w.pod(creep_steps_pending_); w.pod(creep_interval_now_);
+  w.vec(bond_id_); w.pod<std::uint64_t>(broken_tail_begin_); w.pod<std::uint64_t>(broken_tail_end_);
+  w.pod(bond_compactions_);
   w.pod(fnv1a(w.out.data(), w.out.size()));
   return w.out;
 }
@@ -228,6 +232,14 @@ void System::load_state_(const std::string& full) {
     creep_steps_pending_ = creep_pending_ > 0.0 ? step_ % N : 0;
     creep_interval_now_ = 1;
   }
+  std::vector<std::uint32_t> bond_id;
+  std::uint64_t tail_begin = 0, tail_end = 0;
+  long compactions = 0;
+  if (version >= 8) {
+    r.vec(bond_id); r.pod(tail_begin); r.pod(tail_end); r.pod(compactions);
+  } else {
+    for (std::size_t k = 0; k < bonds.size(); ++k) bond_id.push_back(static_cast<std::uint32_t>(k));
+  }
   if (r.at != data.size()) throw std::invalid_argument("checkpoint data has trailing bytes: damaged");
   // structure: every array the size of the grains, every index in range (a damaged state must
   // not send the force loops out of bounds)
@@ -246,6 +258,15 @@ void System::load_state_(const std::string& full) {
   for (const Bond& b : bonds)
     check(b.i < n && b.j < n && b.i != b.j, "bond grain indices");
   check(bond_history.size() == bonds.size(), "bond histories");
+  {
+    check(bond_id.size() == bonds.size(), "bond indices");
+    std::vector<std::uint8_t> seen(bonds.size(), 0);
+    for (std::uint32_t id : bond_id) {
+      check(id < bonds.size() && !seen[id], "bond indices");
+      seen[id] = 1;
+    }
+    check(tail_begin <= tail_end && tail_end <= bonds.size() && compactions >= 0, "broken bonds' tail");
+  }
   for (const Wall& wl : walls) {
     check(wl.kind == WallKind::Plane || wl.kind == WallKind::Cylinder, "wall kind");
     check(wl.hist.size() == n, "wall contact histories");
@@ -262,6 +283,10 @@ void System::load_state_(const std::string& full) {
   nl_ = std::move(nl);
   bonds_ = BondTiles::from_vector(bonds);
   bond_history_ = std::move(bond_history);
+  bond_id_ = std::move(bond_id);
+  broken_tail_begin_ = tail_begin;
+  broken_tail_end_ = tail_end;
+  bond_compactions_ = compactions;
   walls_ = std::move(walls);
   wall_slots_valid_ = false;
   rebuild_bond_topology_();

@@ -223,6 +223,10 @@ System::System(const Sample& sample, const SystemConfig& config) : cfg_(config) 
 
   resolve_materials_();
   select_bond_kernel_();
+  {
+    const char* compaction = std::getenv("SNOWDEM_BOND_COMPACTION");  // off: tests compare against no compaction
+    bond_compaction_ = !(compaction && std::string(compaction) == "off");
+  }
 
   // bonds
   bonds_.reserve(sample.bonds.size());
@@ -636,6 +640,9 @@ void System::set_fixed(std::size_t i, bool fixed) {
 
 void System::rebuild_bond_topology_() {
   const std::size_t n = st_.n, nb = bonds_.size();
+  // bonds appended (the sample's, or formed) take the next lasting indices: the ids are a
+  // permutation of [0, nb) (bond_order.cpp)
+  for (std::size_t k = bond_id_.size(); k < nb; ++k) bond_id_.push_back(static_cast<std::uint32_t>(k));
   auto build = [&](Csr& c, bool first) {
     c.first.assign(n + 1, 0);
     for (std::size_t k = 0; k < nb; ++k) ++c.first[(first ? bonds_.first(k) : bonds_.second(k)) + 1];
@@ -733,6 +740,7 @@ bool System::needs_rebuild_(double dmax) const {
 }
 
 void System::rebuild_neighbors() {
+  if (bonds_need_compaction_()) compact_bonds_();
   nl_.build(st_.pos, st_.radius, skin_, bond_exclusion_, nthreads_);
   reset_pair_slots_();
   wall_slots_valid_ = false;  // the candidates change below
@@ -914,7 +922,7 @@ std::size_t System::memory_bytes() const {
                   bytes(st_.radius) + bytes(st_.mass) + bytes(st_.inv_mass) + bytes(st_.inertia) +
                   bytes(st_.inv_inertia);
   b += bytes(nl_.pi) + bytes(nl_.pj) + bytes(nl_.first) + bytes(nl_.as_second) + bytes(nl_.hist) + bytes(nl_.ref_pos);
-  b += bonds_.memory_bytes() + bytes(bond_history_) + bytes(bond_first_) + bytes(bond_second_) + bytes(bond_exclusion_);
+  b += bonds_.memory_bytes() + bytes(bond_history_) + bytes(bond_id_) + bytes(bond_first_) + bytes(bond_second_) + bytes(bond_exclusion_);
   b += bytes(pair_F_) + bytes(pair_Ti_) + bytes(pair_Tj_) + bytes(pair_live_);
   b += bytes(bond_F_) + bytes(bond_Ti_) + bytes(bond_Tj_) + bytes(bond_gather_slots_);
   b += bytes(bond_mode_);

@@ -177,8 +177,17 @@ class System {
   // --- state ---
   ParticleState& state() { return st_; }
   const ParticleState& state() const { return st_; }
+  // The bonds by slot: the order the kernels run them in, which compaction changes (intact bonds
+  // first, broken ones last: bond_order.cpp). bond_id(k) is the lasting index of the bond in slot
+  // k: its place in the sample's bond list, or after them in the order bonds formed.
   const BondTiles& bonds() const { return bonds_; }
   const std::vector<BondHistory>& bond_history() const { return bond_history_; }
+  std::uint32_t bond_id(std::size_t k) const { return bond_id_[k]; }
+  // how often the bonds were compacted (a diagnostic), and the slots of the broken bonds the
+  // last compaction put last, which the vectorised kernel skips
+  long bond_compactions() const { return bond_compactions_; }
+  std::size_t broken_tail_begin() const { return broken_tail_begin_; }
+  std::size_t broken_tail_end() const { return broken_tail_end_; }
   const NeighborList& neighbors() const { return nl_; }
   const SystemConfig& config() const { return cfg_; }
   const Physics& physics() const { return cfg_.physics; }
@@ -200,7 +209,7 @@ class System {
   double stored_bonds() const;
   const EnergyLedger& ledger() const { return ledger_; }
 
-  // Bond stress state (Pa) recomputed from the stored elastic strains.
+  // Bond stress state (Pa) recomputed from the stored elastic strains of the bond in slot b.
   void bond_stresses(std::size_t b, double& sigma_n, double& tau_s, double& tau_t,
                      double& sigma_b) const;
 
@@ -241,6 +250,8 @@ class System {
   void attach_wall_(Wall& w);
   void compute_critical_timestep_();
   void rebuild_bond_topology_();
+  bool bonds_need_compaction_() const;
+  void compact_bonds_();
   void select_bond_kernel_();
   BondKernelFn active_bond_kernel_() const;
   bool needs_rebuild_(double max_displacement) const;  // since the last neighbour build
@@ -283,6 +294,13 @@ class System {
   NeighborList nl_;
   BondTiles bonds_;
   std::vector<BondHistory> bond_history_;  // bond_history_[k] belongs to bonds_[k]
+  std::vector<std::uint32_t> bond_id_;     // bond_id_[k]: the lasting index of bonds_[k] (bond_id)
+  // Slots [broken_tail_begin_, broken_tail_end_): the bonds that were broken at the last
+  // compaction (a bond healed since may sit there too: the scalar code runs it). The vectorised
+  // kernel skips them, so that broken bonds no longer take lanes from intact ones.
+  std::size_t broken_tail_begin_ = 0, broken_tail_end_ = 0;
+  long bond_compactions_ = 0;
+  bool bond_compaction_ = true;  // off only for tests (environment SNOWDEM_BOND_COMPACTION=off)
   Csr bond_first_, bond_second_, bond_exclusion_;  // bond incidence and exclusion rows
   std::vector<Wall> walls_;
   ContactLawParams pair_law_;
