@@ -1,16 +1,17 @@
 // The order of the bond list: at a neighbour-list rebuild the broken bonds are moved behind the
 // intact ones. The vectorised kernel updates whole blocks of bonds, a broken bond's lane
-// computing for nothing; with a quarter of the bonds broken (a compressed sample past its peak)
-// that was x0.85 of the step's speed (benchmarks/README.md, session 21). Behind the intact ones
-// the kernel skips them, and the bond loop runs them as the collision contacts they are.
+// computing for nothing; with 28-33 % of the bonds broken (a compressed sample past its peak) the
+// step ran at x0.76-0.86 of the speed it has with them behind the intact ones, where the kernel
+// skips them and the bond loop runs them as the collision contacts they are (benchmarks/README.md,
+// session 21).
 //
 // The order is a function of which bonds are broken only: the intact bonds by their lasting
 // index (System::bond_id), then the broken ones by theirs. It keeps the bonds' spatial order
 // within both groups. A compaction changes the order in which the gather adds each grain's
-// bond forces, so results move by rounding (not more) against a run that compacts elsewhere.
+// bond forces where a broken bond touches: against a run that does not compact, results differ
+// by rounding, which like any change of rounding can grow over a long brittle run
+// (docs/numerics.md, "Determinism").
 #include <cstdint>
-#include <cstdlib>
-#include <string>
 #include <vector>
 
 #include "snowdem/system.hpp"
