@@ -110,3 +110,12 @@ def resumed_beside_uninterrupted(fresh, before, after):
         assert a.bond_arrays()[k].tobytes() == b.bond_arrays()[k].tobytes(), k
     assert a.energy()["dissipated_creep"] == b.energy()["dissipated_creep"]
     return a, b
+
+
+def fnv1a(data):
+    """The 64-bit FNV-1a checksum that closes a System state (checkpoint.cpp): for tests that forge
+    or damage a state and sum it again."""
+    h = 0xcbf29ce484222325
+    for byte in data:
+        h = ((h ^ byte) * 0x100000001b3) & 0xFFFFFFFFFFFFFFFF
+    return h

@@ -11,7 +11,7 @@ import struct
 import numpy as np
 import pytest
 
-from bonded import cube_packing, resumed_beside_uninterrupted, squeezed
+from bonded import cube_packing, fnv1a, resumed_beside_uninterrupted, squeezed
 
 # weak bonds, so that a third of them break within a few hundred steps of a fast plate
 WEAK = dict(speed=2.0, temperature_c=-5, dt=4e-7, tensile_strength=2e4, compressive_strength=2e5, time_scale=1e3)
@@ -70,13 +70,6 @@ def test_restored_after_a_compaction_runs_on_bit_for_bit(monkeypatch):
     assert np.array_equal(a.bond_arrays()["pairs"], b.bond_arrays()["pairs"])
 
 
-def _fnv1a(data):
-    h = 0xcbf29ce484222325
-    for byte in data:
-        h = ((h ^ byte) * 0x100000001b3) & 0xFFFFFFFFFFFFFFFF
-    return h
-
-
 # the order's fields at the end of a version-8 state, before the checksum: the slots' lasting
 # indices (a count, then 4 bytes each), the tail's begin and end, and the count of compactions
 def _order_bytes(n_bonds):
@@ -92,7 +85,7 @@ def test_a_state_of_version_7_loads_with_every_bond_in_its_lasting_place(monkeyp
     assert struct.unpack_from("<I", v8, 8)[0] == 8
     body = bytearray(v8[:-8 - _order_bytes(a.n_bonds)])
     struct.pack_into("<I", body, 8, 7)
-    v7 = bytes(body) + struct.pack("<Q", _fnv1a(body))
+    v7 = bytes(body) + struct.pack("<Q", fnv1a(body))
     b = squeezed(pos, radii, bonds, **WEAK)[0]
     b.load_state(v7)
     assert b.broken_tail == (0, 0)
@@ -118,7 +111,7 @@ def test_a_damaged_bond_order_is_refused(monkeypatch, damage):
         struct.pack_into("<I", body, ids, nb)
     else:
         struct.pack_into("<Q", body, ids + 4 * nb + 8, nb + 1)
-    damaged = bytes(body) + struct.pack("<Q", _fnv1a(body))
+    damaged = bytes(body) + struct.pack("<Q", fnv1a(body))
     b = squeezed(pos, radii, bonds, **WEAK)[0]
     before = b.save_state()
     with pytest.raises(ValueError, match="checkpoint state is damaged: (bond indices|broken bonds' tail)"):

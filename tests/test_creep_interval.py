@@ -16,8 +16,8 @@ import pytest
 
 import snowdem as sd
 
-from bonded import (CREEP_ONLY, bonded_chain, held_pair, maxwell_stress as _maxwell, resumed_beside_uninterrupted,
-                    squeezed_cube_force)
+from bonded import (CREEP_ONLY, bonded_chain, fnv1a, held_pair, maxwell_stress as _maxwell,
+                    resumed_beside_uninterrupted, squeezed_cube_force)
 
 R = 2.5e-3
 RB = 0.5 * R
@@ -133,13 +133,6 @@ def test_checkpoint_between_two_creep_updates_resumes_bit_for_bit():
     resumed_beside_uninterrupted(fresh, 13, 12)  # saved with 3 steps of creep time pending
 
 
-def _fnv1a(data):
-    h = 0xcbf29ce484222325
-    for byte in data:
-        h = ((h ^ byte) * 0x100000001b3) & 0xFFFFFFFFFFFFFFFF
-    return h
-
-
 def test_checkpoint_of_the_previous_version_resumes_with_nothing_pending():
     # version 4 ended before the pending creep time and the largest creep step: the version-5
     # fixture's bytes without them, re-summed, resume as the version-5 bytes do, bit for bit (its
@@ -154,7 +147,7 @@ def test_checkpoint_of_the_previous_version_resumes_with_nothing_pending():
     assert version == 5
     body = bytearray(v5[:-24])  # without the pending creep time, the largest creep step and the checksum
     struct.pack_into("<I", body, 8, 4)
-    v4 = bytes(body) + struct.pack("<Q", _fnv1a(body))
+    v4 = bytes(body) + struct.pack("<Q", fnv1a(body))
     b = checkpoint_v5.build()
     b.load_state(v4)
     assert b.max_creep_step == 0.0  # not in version 4
