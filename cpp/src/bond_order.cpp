@@ -21,8 +21,9 @@ namespace snowdem {
 namespace {
 
 // Compact once this share of the bonds sits out of place (and at least one tile's worth): a
-// compaction costs a few steps' worth of work, a misplaced bond a lane (or, healed, the scalar code)
-// in every step until the next one.
+// compaction is a pass over the bonds and their topology, a misplaced bond a lane (or, healed, the
+// scalar code) in every step until the next one. A choice, not tuned: with nothing broken the
+// scan at each rebuild cost nothing measurable (benchmarks/README.md, session 21).
 constexpr std::size_t kCompactionShare = 64;  // 1 / 64 of the bonds
 constexpr std::size_t kCompactionMin = simd::kBondTile;
 
