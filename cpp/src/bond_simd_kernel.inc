@@ -115,7 +115,8 @@ inline void store_rows3(double* dst, const V3& v) {
 // largest share of the kernel's instructions).
 // Every row must have a fourth double after it: the caller takes gather3 where a lane is the
 // last grain. AVX-512 only: with AVX2 the same rows through a 4 x 4 transpose made the whole step
-// 1.5x slower (measured in-process).
+// 1.5x slower (measured in-process, Intel, GCC's generic shuffles); by 4 loads, unpacks and
+// two-lane permutes (intrinsics) it was x0.99-1.00 on Zen 3 (session 22): not worth a variant.
 #if SNOWDEM_SIMD_W == 8
 #define SNOWDEM_SIMD_ROWS 1
 typedef double Row4 __attribute__((vector_size(32), aligned(8)));  // unaligned rows
