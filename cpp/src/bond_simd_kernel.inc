@@ -188,6 +188,30 @@ inline void store_state(double* base, const long long* kd, bool full, Mask live,
   }
 }
 
+// A block's state fields as the kernel reads them: a whole block's (W consecutive bonds of one
+// tile) in place, each field one vector load from one base pointer, so that the loads fold into
+// the arithmetic that uses them; any other block's gathered lane by lane into a copy. (With 4
+// lanes, in place of a copy of every block's fields into its head: 4 % fewer instructions a
+// block, x1.04-1.05 of the whole bonded step, bit-identical, measured in-process on Zen 3,
+// session 23. A head formed ahead, with 8 lanes, needs the copy: the next block's fields are
+// loaded a block early.)
+struct TileFields {
+  const double* p;  // field 0 of the block's first bond
+  V operator[](int c) const {
+    V v;
+    __builtin_memcpy(&v, p + c * kBondTile, sizeof(V));
+    return v;
+  }
+};
+struct CopiedFields {
+  V g[kFields];
+  V operator[](int c) const { return g[c]; }
+};
+inline void fill_fields(const double* base, const long long* kd, bool, TileFields& f) { f.p = base + kd[0]; }
+inline void fill_fields(const double* base, const long long* kd, bool whole, CopiedFields& f) {
+  load_state(base, kd, whole, f.g, 0, kFields);
+}
+
 // any lane set: the sign bits in one instruction (a loop over the lanes tested them one by one)
 inline bool any(Mask m) { return SNOWDEM_SIMD_ANY(m) != 0; }
 
@@ -268,11 +292,12 @@ inline V3 grain_rows(const double* base, const long long* off, bool rows) {
 // at the start of its own block (kHeadAhead): ahead it cost x0.93-0.98 there, in place it gave
 // x1.03-1.09 over the loads spread through the block. The arithmetic is the one of a single pass,
 // in the same order, so the results are the same to the bit.
+template <class Fields>
 struct Head {
   long long kd[W], kk[W], gi[W], gj[W];
   Mask live;  // intact lanes (-1); broken lanes compute but store nothing
   bool rows, whole;
-  V f0[kFields];  // the state as loaded (its strains 4-6 and 8-10 before the turn that gam_s, gam_b hold)
+  Fields f0;  // the state as loaded (its strains 4-6 and 8-10 before the turn that gam_s, gam_b hold)
   V3 n, gam_s, gam_b, vi, vj, wi, wj;
   V li, lj, e_total, eps_n, fpm, h_grow;
 };
@@ -282,7 +307,8 @@ struct Head {
 // instructions a lane). The same values as that loop. (With the offsets and the order of
 // form_head below: x1.07-1.12 of the whole bonded step at 20,000 grains, 1 thread, in-process,
 // session 19.)
-inline void whole_block_lanes(const BondKernelArgs& a, std::size_t b0, Head& h) {
+template <class H>
+inline void whole_block_lanes(const BondKernelArgs& a, std::size_t b0, H& h) {
   typedef unsigned long long U __attribute__((vector_size(8 * W)));
   const BondTile& tile = a.tiles[b0 / kBondTile];
   const std::size_t lane0 = b0 % kBondTile;
@@ -309,8 +335,10 @@ inline void whole_block_lanes(const BondKernelArgs& a, std::size_t b0, Head& h) 
 }
 
 // A block's lanes one by one: a block at the ends of a range, with lanes outside it
-inline void form_lanes(const BondKernelArgs& a, std::size_t b0, std::size_t begin, std::size_t end, Head& h) {
+template <class H>
+inline void form_lanes(const BondKernelArgs& a, std::size_t b0, std::size_t begin, std::size_t end, H& h) {
   std::size_t last_grain = 0;
+  Mask live = {};
   for (int l = 0; l < W; ++l) {
     // lanes outside [begin, end) repeat the range's first or last bond: they compute the same
     // values from the same inputs (every load comes before every store), so the duplicate
@@ -322,13 +350,14 @@ inline void form_lanes(const BondKernelArgs& a, std::size_t b0, std::size_t begi
     const BondTile& tile = a.tiles[k / kBondTile];
     const std::size_t lane = k % kBondTile;
     const std::uint32_t i = tile.pair[lane][0], j = tile.pair[lane][1];
-    h.live[l] = tile.intact[lane][0] != 0 ? -1 : 0;
+    live[l] = tile.intact[lane][0] != 0 ? -1 : 0;
     h.gi[l] = 3LL * i;
     h.gj[l] = 3LL * j;
     // (no std::max: nothing inline from the standard library in these translation units)
     const std::size_t g = i > j ? i : j;
     last_grain = g > last_grain ? g : last_grain;
   }
+  h.live = live;
   h.rows = last_grain + 1 < a.n_grains;  // a fourth double after every lane's row (for grain_rows)
 }
 
@@ -337,8 +366,9 @@ inline void form_lanes(const BondKernelArgs& a, std::size_t b0, std::size_t begi
 // possible: the processor retires in order, so a result at the end of a long chain (root,
 // division, then the pressure-melting division) stalls everything behind it unless the work in
 // between covers its latency.
-inline void form_head_rest(const BondKernelArgs& a, double inv_T, const V3& dx, V dist, Head& h) {
-  const V* f0 = h.f0;
+template <class H>
+inline void form_head_rest(const BondKernelArgs& a, double inv_T, const V3& dx, V dist, H& h) {
+  const auto& f0 = h.f0;
   const V rb = f0[0], L0 = f0[1], cap = f0[2], vp_n = f0[11], inv_L0 = f0[12], lever = f0[kLeverField];
   const bool melting = a.creep_step && a.pressure_melting;
   const V inv_dist = 1.0 / dist;
@@ -380,11 +410,14 @@ inline void form_head_rest(const BondKernelArgs& a, double inv_T, const V3& dx, 
     V h2 = cap * cap - rb * rb;
     h2 = sel(h2 < 0.0, splat(0.0), h2);
     h.h_grow = vsqrt(h2);
+  } else {
+    h.h_grow = splat(0.0);  // (not read)
   }
 }
 
+template <class H>
 inline void form_head(const BondKernelArgs& a, double inv_T, std::size_t b0, std::size_t begin, std::size_t end,
-                      Head& h) {
+                      H& h) {
   h.whole = b0 >= begin && b0 + W <= end;  // W consecutive bonds of the range
   if (h.whole) whole_block_lanes(a, b0, h);
   else form_lanes(a, b0, begin, end, h);
@@ -398,28 +431,224 @@ inline void form_head(const BondKernelArgs& a, double inv_T, std::size_t b0, std
   h.wi = grain_rows(a.angvel, h.gi, h.rows);
   h.wj = grain_rows(a.angvel, h.gj, h.rows);
   double* const state = &a.tiles[0].field[0][0];
-  load_state(state, h.kd, h.whole, h.f0, 0, kFields);
+  fill_fields(state, h.kd, h.whole, h.f0);
   form_head_rest(a, inv_T, dx, dist, h);
 }
-
-}  // namespace
 
 static_assert(kCreepLanes % W == 0, "the creep partial sums split into whole vectors");
 constexpr int kCreepVectors = kCreepLanes / W;
 
+// Everything of a block after its head: the strains' velocity part, creep, stresses, forces,
+// fracture test, stores. Inlined by force where the head is formed ahead (as the single loop
+// body was before).
+#if defined(SNOWDEM_SIMD_HEAD_AHEAD) || SNOWDEM_SIMD_W >= 8
+#define SNOWDEM_BLOCK_INLINE __attribute__((always_inline)) inline
+#else
+#define SNOWDEM_BLOCK_INLINE inline
+#endif
+template <class H>
+SNOWDEM_BLOCK_INLINE void block_rest(const BondKernelArgs& a, const H& hd, std::size_t b0, std::size_t begin, std::size_t end,
+                       const char* ahead, V* creep_sums, V& x_max) {
+  const double dt = a.dt, E = a.E, G = a.G;
+  double* const state = &a.tiles[0].field[0][0];
+  const long long* kd = hd.kd;
+  const long long* kk = hd.kk;
+  const Mask live = hd.live;
+  const bool whole = hd.whole;
+  const V3 vi = hd.vi, vj = hd.vj, wi = hd.wi, wj = hd.wj;
+  const auto& f0 = hd.f0;
+  V rb = f0[0];
+  const V L0 = f0[1], cap = f0[2];
+  V3 gam_s = hd.gam_s;
+  V gam_t = f0[7];
+  V3 gam_b = hd.gam_b;
+  V vp_n = f0[11];
+  const V inv_L0 = f0[12];
+  const V sf = f0[kStrengthField];
+
+  // ---- kinematics (the rest of them)
+  const V3 n = hd.n;
+  const V li = hd.li, lj = hd.lj;
+  const V3 vrel = sub(sub(vj, cross(wj, mul(lj, n))), add(vi, cross(wi, mul(li, n))));
+  const V3 vt = sub(vrel, mul(dot(vrel, n), n));
+  gam_s = add(gam_s, mul(vt, dt * inv_L0));
+  const V3 wrel = sub(wj, wi);
+  const V wn = dot(wrel, n);
+  const V peripheral = dt * rb * inv_L0;
+  gam_t = gam_t + wn * peripheral;
+  gam_b = add(gam_b, mul(sub(wrel, mul(wn, n)), peripheral));
+  const V e_total = hd.e_total;
+  V eps_n = hd.eps_n;
+
+  prefetch_group(ahead, 1);
+  // ---- creep (eq. 12), with the pressure-melting factor of a compressed neck; with multi-rate
+  // creep not in the steps between creep updates
+  V w = splat(0.0);  // creep work
+  V x_block = {};    // largest creep step of the block's lanes (broken lanes' are dropped below)
+  if (a.creep_step) {
+    const V A = area(rb);
+    const V fpm = hd.fpm;
+    const V ku = a.k_uniaxial * fpm, ks = a.k_shear * fpm;
+    const V e_tr = eps_n;
+    V q, released;
+    relax_cubic(ku, e_tr * e_tr, live, q, released, x_block);
+    const V dvp = e_tr * q;
+    vp_n = vp_n + dvp;
+    eps_n = e_total - vp_n;
+    w = 0.5 * E * released * A * L0;
+    gam_s = mul(gam_s, relax_cubic(ks, sqnorm(gam_s), live, q, released, x_block));
+    w = w + 0.5 * G * released * A * L0;
+    gam_t = gam_t * relax_cubic(ks, gam_t * gam_t, live, q, released, x_block);
+    w = w + 0.5 * G * released * (0.5 * A) * L0;
+    gam_b = mul(gam_b, relax_cubic(ku, sqnorm(gam_b), live, q, released, x_block));
+    w = w + 0.5 * E * released * (0.25 * A) * L0;
+    if (a.growth) {  // neck growth by pressure sintering (eq. 16)
+      const V R = cap;
+      const V rcap = a.max_radius_ratio * R;
+      const Mask grow = (dvp < 0.0) & (rb < rcap);
+      if (any(grow & live)) {  // grown_neck_radius of bond.hpp: the series, the rest lane by lane
+        const V h = hd.h_grow;
+        const V d = dvp * L0 * a.growth_factor;
+        const V h_new = h + d;
+        const V z = -d * (h + h_new) / (rb * rb);
+        const V g = z * (0.5 - z * (0.125 - z * 0.0625));
+        V f = 1.0 + g;
+        V rnew = rb + rb * g;
+        const Mask series = (h_new > 0.0) & (z < kGrowthSeriesLimit) & ~(rnew > rcap);
+        const Mask slow = grow & ~series & live;
+        if (any(slow))
+          for (int l = 0; l < W; ++l) {
+            if (!slow[l]) continue;
+            if (!(h_new[l] > 0.0 && z[l] < kGrowthSeriesLimit)) {
+              rnew[l] = h_new[l] > 0.0 ? rb[l] * std::sqrt(1.0 + z[l]) : R[l];
+              f[l] = rnew[l] / rb[l];
+            }
+            if (rnew[l] > rcap[l]) {
+              rnew[l] = rcap[l];
+              f[l] = rcap[l] / rb[l];
+            }
+          }
+        gam_t = sel(grow, gam_t * f, gam_t);
+        gam_b = sel3(grow, mul(gam_b, f), gam_b);
+        rb = sel(grow, rnew, rb);
+      }
+    }
+  }
+
+  prefetch_group(ahead, 2);
+  // ---- stresses (eq. 13, corrected), forces and moments (eqs. 14-15)
+  const V A2 = area(rb);
+  const V sn = E * eps_n;
+  const V3 ts = mul(G, gam_s);
+  const V tt = G * gam_t;
+  const V3 sb = mul(E, gam_b);
+  const V snA = sn * A2;
+  const V3 F = add(mul(snA, n), mul(ts, A2));
+  const V A2r = A2 * rb;
+  const V3 Mo = add(mul(tt * (0.5 * A2r), n), mul(sb, 0.25 * A2r));
+  const V3 nxF = cross(n, F);
+  const V3 Ti = add(mul(li, nxF), Mo), Tj = sub(mul(lj, nxF), Mo);
+
+  // ---- fracture test (failure_mode of bond_forces.cpp); the caller books a broken bond
+  Mask mode = msplat(0);
+  if (a.fracture) {
+    V smax = sn, smin = sn, tau2 = sqnorm(ts);
+    if (!a.nominal_fracture) {
+      const V sbn = vsqrt(sqnorm(sb)), tau = vsqrt(tau2) + vabs(tt);
+      smax = sn + sbn;
+      smin = sn - sbn;
+      tau2 = tau * tau;
+    }
+    const V c = a.tensile_strength * sf, d = a.compressive_strength * sf;
+    const Mask tension = tau2 >= c * (c - smax);
+    const Mask compression = tau2 >= d * (d + smin);
+    const Mask normal = (smax >= 0.0) & (smax * smax >= tau2);
+    mode = tension ? (normal ? msplat(1) : msplat(2)) : (compression ? msplat(3) : msplat(0));
+  }
+
+  prefetch_group(ahead, 3);
+  // ---- stores (the intact lanes' results)
+  {
+    V f1[kBondStateDoubles] = {rb, L0, cap, eps_n, gam_s.x, gam_s.y, gam_s.z, gam_t,
+                               gam_b.x, gam_b.y, gam_b.z, vp_n, inv_L0};
+    // Only what changes goes back: the strains (fields 3-10: eps_n, gam_s, gam_t, gam_b) every
+    // step, the neck radius (0) and the viscoplastic normal strain (11) in creep updates; length,
+    // cap radius and 1 / length never. A whole block stores whole vectors, its broken lanes
+    // with their state as loaded (so nothing of theirs changes), in place of lane-by-lane
+    // stores in every block with a broken bond (with the slow paths asked for the intact lanes
+    // only, above: x1.45 of a step with 28 % of the bonds broken, session 20).
+    if (whole && any(~live))
+      for (int c = 0; c < kBondStateDoubles; ++c) f1[c] = sel(live, f1[c], f0[c]);
+    if (a.creep_step) store_state(state, kd, whole, live, f1, 0, 1);
+    store_state(state, kd, whole, live, f1, 3, a.creep_step ? 9 : 8);
+  }
+  if (whole) {  // whole rows; a lane broken before this step gets its rows from the caller's contact code
+    store_rows3(a.F + 3 * b0, F);
+    store_rows3(a.Ti + 3 * b0, Ti);
+    store_rows3(a.Tj + 3 * b0, Tj);
+  } else {
+    long long k3[W];
+    for (int l = 0; l < W; ++l) k3[l] = 3 * kk[l];
+    scatter3(a.F, k3, F, live);
+    scatter3(a.Ti, k3, Ti, live);
+    scatter3(a.Tj, k3, Tj, live);
+  }
+  if (a.creep_step) {  // each intact bond once (a short block's repeated lanes add +0.0, which changes no sum)
+    V& sums = creep_sums[(b0 / W) % kCreepVectors];
+    if (whole) {  // (a broken lane adds +0.0)
+      sums = sums + sel(live, w, splat(0.0));
+      x_max = sel(live & (x_block > x_max), x_block, x_max);
+    } else {
+      Mask counted;
+      for (int l = 0; l < W; ++l) counted[l] = live[l] && b0 + l >= begin && b0 + l < end ? -1 : 0;
+      sums = sums + sel(counted, w, splat(0.0));
+      x_max = sel(counted & (x_block > x_max), x_block, x_max);
+    }
+  }
+  if (whole) {  // one narrowing store of the W failure modes (kBrokenBond in the broken lanes)
+    typedef std::uint8_t Bytes __attribute__((vector_size(W)));
+    // each lane's low byte (0-3 or 255) by a byte shuffle: 5 instructions with 4 lanes, where a
+    // narrowing conversion took every lane out to a general register (15)
+    typedef std::uint8_t LaneBytes __attribute__((vector_size(8 * W)));
+    const LaneBytes all = (LaneBytes)(live ? mode : msplat(kBrokenBond));
+#if SNOWDEM_SIMD_W == 2
+    const Bytes m8 = __builtin_shufflevector(all, all, 0, 8);
+#elif SNOWDEM_SIMD_W == 4
+    const Bytes m8 = __builtin_shufflevector(all, all, 0, 8, 16, 24);
+#else
+    const Bytes m8 = __builtin_shufflevector(all, all, 0, 8, 16, 24, 32, 40, 48, 56);
+#endif
+    __builtin_memcpy(a.mode + b0, &m8, W);
+  } else {
+    for (int l = 0; l < W; ++l) a.mode[kk[l]] = live[l] ? static_cast<std::uint8_t>(mode[l]) : kBrokenBond;
+  }
+}
+
+// A block at an end of the range, its fields copied (form_lanes): out of line, so that its code
+// does not weigh on the registers of the whole blocks' loop (inlined there, the whole bonded
+// step ran x0.96, session 23). Unused where the head is formed ahead.
+__attribute__((noinline, unused)) void short_block(const BondKernelArgs& a, double inv_T, std::size_t b0,
+                                                   std::size_t begin, std::size_t end, const char* ahead,
+                                                   V* creep_sums, V& x_max) {
+  Head<CopiedFields> h;
+  form_head(a, inv_T, b0, begin, end, h);
+  block_rest(a, h, b0, begin, end, ahead, creep_sums, x_max);
+}
+
+}  // namespace
+
 BondKernelSums SNOWDEM_SIMD_NAME(const BondKernelArgs& a, std::size_t begin, std::size_t end) {
   V creep_sums[kCreepVectors] = {};  // partial sum L of bond_simd.hpp is lane L % W of vector L / W
   V x_max = {};                      // largest creep step of the intact lanes so far
-  const double dt = a.dt, E = a.E, G = a.G;
   const double inv_T = 1.0 / a.temperature;
   if (begin >= end) return {};  // (an empty range has no bond for the lanes to repeat)
-  double* const state = &a.tiles[0].field[0][0];
   // Blocks start at multiples of W (whole tiles' parts); a range need not (a chunk does, but the
   // kernel does not rely on it): its first block may start before begin and its last end after end.
-  Head heads[2];  // this block's and the next one's (only [0] without kHeadAhead)
-  if (kHeadAhead) form_head(a, inv_T, begin / W * W, begin, end, heads[0]);
+  const std::size_t first = begin / W * W;
+  Head<CopiedFields> heads[2];  // with kHeadAhead: this block's and the next one's
+  if constexpr (kHeadAhead) form_head(a, inv_T, first, begin, end, heads[0]);
   std::size_t turn = 0;
-  for (std::size_t b0 = begin / W * W; b0 < end; b0 += W, turn ^= kHeadAhead ? 1 : 0) {
+  for (std::size_t b0 = first; b0 < end; b0 += W) {
     // the bond tiles a few blocks ahead, line by line: a block's first touch of its tile
     // otherwise waits on memory once the bonds no longer fit in the caches (past the range's end
     // too: the next range, often this thread's next chunk, starts there)
@@ -427,169 +656,16 @@ BondKernelSums SNOWDEM_SIMD_NAME(const BondKernelArgs& a, std::size_t begin, std
                             ? reinterpret_cast<const char*>(a.tiles + b0 / kBondTile + kPrefetchTiles)
                             : nullptr;
     prefetch_group(ahead, 0);
-    const Head& hd = heads[turn];
-    if (!kHeadAhead) form_head(a, inv_T, b0, begin, end, heads[0]);
-    else if (b0 + W < end) form_head(a, inv_T, b0 + W, begin, end, heads[turn ^ 1]);
-    const long long* kd = hd.kd;
-    const long long* kk = hd.kk;
-    const Mask live = hd.live;
-    const bool whole = hd.whole;
-    const V3 vi = hd.vi, vj = hd.vj, wi = hd.wi, wj = hd.wj;
-    const V* f0 = hd.f0;
-    V rb = f0[0];
-    const V L0 = f0[1], cap = f0[2];
-    V3 gam_s = hd.gam_s;
-    V gam_t = f0[7];
-    V3 gam_b = hd.gam_b;
-    V vp_n = f0[11];
-    const V inv_L0 = f0[12];
-    const V sf = f0[kStrengthField];
-
-    // ---- kinematics (the rest of them)
-    const V3 n = hd.n;
-    const V li = hd.li, lj = hd.lj;
-    const V3 vrel = sub(sub(vj, cross(wj, mul(lj, n))), add(vi, cross(wi, mul(li, n))));
-    const V3 vt = sub(vrel, mul(dot(vrel, n), n));
-    gam_s = add(gam_s, mul(vt, dt * inv_L0));
-    const V3 wrel = sub(wj, wi);
-    const V wn = dot(wrel, n);
-    const V peripheral = dt * rb * inv_L0;
-    gam_t = gam_t + wn * peripheral;
-    gam_b = add(gam_b, mul(sub(wrel, mul(wn, n)), peripheral));
-    const V e_total = hd.e_total;
-    V eps_n = hd.eps_n;
-
-    prefetch_group(ahead, 1);
-    // ---- creep (eq. 12), with the pressure-melting factor of a compressed neck; with multi-rate
-    // creep not in the steps between creep updates
-    V w = splat(0.0);  // creep work
-    V x_block = {};    // largest creep step of the block's lanes (broken lanes' are dropped below)
-    if (a.creep_step) {
-      const V A = area(rb);
-      const V fpm = hd.fpm;
-      const V ku = a.k_uniaxial * fpm, ks = a.k_shear * fpm;
-      const V e_tr = eps_n;
-      V q, released;
-      relax_cubic(ku, e_tr * e_tr, live, q, released, x_block);
-      const V dvp = e_tr * q;
-      vp_n = vp_n + dvp;
-      eps_n = e_total - vp_n;
-      w = 0.5 * E * released * A * L0;
-      gam_s = mul(gam_s, relax_cubic(ks, sqnorm(gam_s), live, q, released, x_block));
-      w = w + 0.5 * G * released * A * L0;
-      gam_t = gam_t * relax_cubic(ks, gam_t * gam_t, live, q, released, x_block);
-      w = w + 0.5 * G * released * (0.5 * A) * L0;
-      gam_b = mul(gam_b, relax_cubic(ku, sqnorm(gam_b), live, q, released, x_block));
-      w = w + 0.5 * E * released * (0.25 * A) * L0;
-      if (a.growth) {  // neck growth by pressure sintering (eq. 16)
-        const V R = cap;
-        const V rcap = a.max_radius_ratio * R;
-        const Mask grow = (dvp < 0.0) & (rb < rcap);
-        if (any(grow & live)) {  // grown_neck_radius of bond.hpp: the series, the rest lane by lane
-          const V h = hd.h_grow;
-          const V d = dvp * L0 * a.growth_factor;
-          const V h_new = h + d;
-          const V z = -d * (h + h_new) / (rb * rb);
-          const V g = z * (0.5 - z * (0.125 - z * 0.0625));
-          V f = 1.0 + g;
-          V rnew = rb + rb * g;
-          const Mask series = (h_new > 0.0) & (z < kGrowthSeriesLimit) & ~(rnew > rcap);
-          const Mask slow = grow & ~series & live;
-          if (any(slow))
-            for (int l = 0; l < W; ++l) {
-              if (!slow[l]) continue;
-              if (!(h_new[l] > 0.0 && z[l] < kGrowthSeriesLimit)) {
-                rnew[l] = h_new[l] > 0.0 ? rb[l] * std::sqrt(1.0 + z[l]) : R[l];
-                f[l] = rnew[l] / rb[l];
-              }
-              if (rnew[l] > rcap[l]) {
-                rnew[l] = rcap[l];
-                f[l] = rcap[l] / rb[l];
-              }
-            }
-          gam_t = sel(grow, gam_t * f, gam_t);
-          gam_b = sel3(grow, mul(gam_b, f), gam_b);
-          rb = sel(grow, rnew, rb);
-        }
-      }
-    }
-
-    prefetch_group(ahead, 2);
-    // ---- stresses (eq. 13, corrected), forces and moments (eqs. 14-15)
-    const V A2 = area(rb);
-    const V sn = E * eps_n;
-    const V3 ts = mul(G, gam_s);
-    const V tt = G * gam_t;
-    const V3 sb = mul(E, gam_b);
-    const V snA = sn * A2;
-    const V3 F = add(mul(snA, n), mul(ts, A2));
-    const V A2r = A2 * rb;
-    const V3 Mo = add(mul(tt * (0.5 * A2r), n), mul(sb, 0.25 * A2r));
-    const V3 nxF = cross(n, F);
-    const V3 Ti = add(mul(li, nxF), Mo), Tj = sub(mul(lj, nxF), Mo);
-
-    // ---- fracture test (failure_mode of bond_forces.cpp); the caller books a broken bond
-    Mask mode = msplat(0);
-    if (a.fracture) {
-      V smax = sn, smin = sn, tau2 = sqnorm(ts);
-      if (!a.nominal_fracture) {
-        const V sbn = vsqrt(sqnorm(sb)), tau = vsqrt(tau2) + vabs(tt);
-        smax = sn + sbn;
-        smin = sn - sbn;
-        tau2 = tau * tau;
-      }
-      const V c = a.tensile_strength * sf, d = a.compressive_strength * sf;
-      const Mask tension = tau2 >= c * (c - smax);
-      const Mask compression = tau2 >= d * (d + smin);
-      const Mask normal = (smax >= 0.0) & (smax * smax >= tau2);
-      mode = tension ? (normal ? msplat(1) : msplat(2)) : (compression ? msplat(3) : msplat(0));
-    }
-
-    prefetch_group(ahead, 3);
-    // ---- stores (the intact lanes' results)
-    {
-      V f1[kBondStateDoubles] = {rb, L0, cap, eps_n, gam_s.x, gam_s.y, gam_s.z, gam_t,
-                                 gam_b.x, gam_b.y, gam_b.z, vp_n, inv_L0};
-      // Only what changes goes back: the strains (fields 3-10: eps_n, gam_s, gam_t, gam_b) every
-      // step, the neck radius (0) and the viscoplastic normal strain (11) in creep updates; length,
-      // cap radius and 1 / length never. A whole block stores whole vectors, its broken lanes
-      // with their state as loaded (so nothing of theirs changes), in place of lane-by-lane
-      // stores in every block with a broken bond (with the slow paths asked for the intact lanes
-      // only, above: x1.45 of a step with 28 % of the bonds broken, session 20).
-      if (whole && any(~live))
-        for (int c = 0; c < kBondStateDoubles; ++c) f1[c] = sel(live, f1[c], f0[c]);
-      if (a.creep_step) store_state(state, kd, whole, live, f1, 0, 1);
-      store_state(state, kd, whole, live, f1, 3, a.creep_step ? 9 : 8);
-    }
-    if (whole) {  // whole rows; a lane broken before this step gets its rows from the caller's contact code
-      store_rows3(a.F + 3 * b0, F);
-      store_rows3(a.Ti + 3 * b0, Ti);
-      store_rows3(a.Tj + 3 * b0, Tj);
+    if constexpr (kHeadAhead) {
+      if (b0 + W < end) form_head(a, inv_T, b0 + W, begin, end, heads[turn ^ 1]);
+      block_rest(a, heads[turn], b0, begin, end, ahead, creep_sums, x_max);
+      turn ^= 1;
+    } else if (b0 >= begin && b0 + W <= end) {  // a whole block: its fields read in place
+      Head<TileFields> h;
+      form_head(a, inv_T, b0, begin, end, h);
+      block_rest(a, h, b0, begin, end, ahead, creep_sums, x_max);
     } else {
-      long long k3[W];
-      for (int l = 0; l < W; ++l) k3[l] = 3 * kk[l];
-      scatter3(a.F, k3, F, live);
-      scatter3(a.Ti, k3, Ti, live);
-      scatter3(a.Tj, k3, Tj, live);
-    }
-    if (a.creep_step) {  // each intact bond once (a short block's repeated lanes add +0.0, which changes no sum)
-      V& sums = creep_sums[(b0 / W) % kCreepVectors];
-      if (whole) {  // (a broken lane adds +0.0)
-        sums = sums + sel(live, w, splat(0.0));
-        x_max = sel(live & (x_block > x_max), x_block, x_max);
-      } else {
-        Mask counted;
-        for (int l = 0; l < W; ++l) counted[l] = live[l] && b0 + l >= begin && b0 + l < end ? -1 : 0;
-        sums = sums + sel(counted, w, splat(0.0));
-        x_max = sel(counted & (x_block > x_max), x_block, x_max);
-      }
-    }
-    if (whole) {  // one narrowing store of the W failure modes (kBrokenBond in the broken lanes)
-      typedef std::uint8_t Bytes __attribute__((vector_size(W)));
-      const Bytes m8 = __builtin_convertvector(live ? mode : msplat(kBrokenBond), Bytes);
-      __builtin_memcpy(a.mode + b0, &m8, W);
-    } else {
-      for (int l = 0; l < W; ++l) a.mode[kk[l]] = live[l] ? static_cast<std::uint8_t>(mode[l]) : kBrokenBond;
+      short_block(a, inv_T, b0, begin, end, ahead, creep_sums, x_max);
     }
   }
   BondKernelSums out;
