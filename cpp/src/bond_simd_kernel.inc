@@ -190,11 +190,12 @@ inline void store_state(double* base, const long long* kd, bool full, Mask live,
 
 // A block's state fields as the kernel reads them: a whole block's (W consecutive bonds of one
 // tile) in place, each field one vector load from one base pointer, so that the loads fold into
-// the arithmetic that uses them; any other block's gathered lane by lane into a copy. (With 4
-// lanes, in place of a copy of every block's fields into its head: 4 % fewer instructions a
-// block, x1.04-1.05 of the whole bonded step, bit-identical, measured in-process on Zen 3,
-// session 23. A head formed ahead, with 8 lanes, needs the copy: the next block's fields are
-// loaded a block early.)
+// the arithmetic that uses them; any other block's gathered lane by lane into a copy. In place,
+// a field must be read before the block stores its own (block_rest reads them before its
+// stores). (With 4 lanes, in place of a copy of every block's fields into its head: 3 % fewer
+// instructions a block, x1.02-1.04 of the whole bonded step, bit-identical, measured in-process
+// on Zen 3, session 23. A head formed ahead, with 8 lanes, needs the copy: the next block's
+// fields are loaded a block early.)
 struct TileFields {
   const double* p;  // field 0 of the block's first bond
   V operator[](int c) const {
@@ -447,8 +448,8 @@ constexpr int kCreepVectors = kCreepLanes / W;
 #define SNOWDEM_BLOCK_INLINE inline
 #endif
 template <class H>
-SNOWDEM_BLOCK_INLINE void block_rest(const BondKernelArgs& a, const H& hd, std::size_t b0, std::size_t begin, std::size_t end,
-                       const char* ahead, V* creep_sums, V& x_max) {
+SNOWDEM_BLOCK_INLINE void block_rest(const BondKernelArgs& a, const H& hd, std::size_t b0, std::size_t begin,
+                                     std::size_t end, const char* ahead, V* creep_sums, V& x_max) {
   const double dt = a.dt, E = a.E, G = a.G;
   double* const state = &a.tiles[0].field[0][0];
   const long long* kd = hd.kd;
