@@ -14,7 +14,10 @@ peer scene (benchmarks/peers/common.py, the snowdem the interpreter imports):
 - pair: two 1-thread processes at once (each builds its System and warms up, then both step
   for the same wall time from the same signal), whose rates add up to what the host gives two
   independent programs;
-- threads2: one 2-thread process.
+- threads2: one 2-thread process, over the same steps as the solo run (not the same wall time:
+  the unbonded scene grows costlier as it settles under gravity and the plate -- 160 to 340 us a
+  step over its first 40,000 steps on one thread -- so a faster run timed as long reaches costlier
+  states, and its speed-up read low by about a tenth).
 
 It reports, per repeat and as medians: speed-up = threads2 / solo; host capacity = pair / solo
 (what two cores give two programs that share nothing); and share = threads2 / pair (the part of
@@ -47,15 +50,21 @@ print("ready", flush=True)
 sys.stdin.readline()
 t0 = time.perf_counter()
 steps = 0
-while time.perf_counter() - t0 < cfg["seconds"]:
-    system.run(cfg["chunk"])
-    steps += cfg["chunk"]
+if cfg.get("steps"):  # a given number of steps
+    while steps < cfg["steps"]:
+        system.run(min(cfg["chunk"], cfg["steps"] - steps))
+        steps += min(cfg["chunk"], cfg["steps"] - steps)
+else:  # a given wall time
+    while time.perf_counter() - t0 < cfg["seconds"]:
+        system.run(cfg["chunk"])
+        steps += cfg["chunk"]
 print(json.dumps({{"steps": steps, "loop": time.perf_counter() - t0}}), flush=True)
 """
 
 
 def run_together(cfgs):
-    """Start one child per config, wait until all are ready, start them together; their rates."""
+    """Start one child per config, wait until all are ready, start them together; their rates and
+    steps."""
     procs = []
     for cfg in cfgs:
         env = dict(os.environ, OMP_NUM_THREADS=str(cfg["threads"]))
@@ -68,14 +77,15 @@ def run_together(cfgs):
     for p in procs:
         p.stdin.write("go\n")
         p.stdin.flush()
-    rates = []
+    rates, steps = [], []
     for p, cfg in zip(procs, cfgs):
         out, _ = p.communicate()
         if p.returncode != 0:
             raise RuntimeError(f"child failed (exit {p.returncode})")
         res = json.loads(out.strip().splitlines()[-1])
         rates.append(cfg["grains"] * res["steps"] / res["loop"])
-    return rates
+        steps.append(res["steps"])
+    return rates, steps
 
 
 def main():
@@ -102,10 +112,11 @@ def main():
                         creep_interval=args.creep_interval if scene == "bonded" else 1)
             for r in range(args.repeats):
                 load = os.getloadavg()[0]
-                solo = run_together([dict(base, threads=1)])[0]
-                pair = run_together([dict(base, threads=1), dict(base, threads=1)])
-                threads2 = run_together([dict(base, threads=2)])[0]
-                row = dict(scene=scene, grains=n, repeat=r, load=load, solo=solo, pair=pair, threads2=threads2,
+                (solo,), (solo_steps,) = run_together([dict(base, threads=1)])
+                pair, _ = run_together([dict(base, threads=1), dict(base, threads=1)])
+                (threads2,), _ = run_together([dict(base, threads=2, steps=solo_steps)])
+                row = dict(scene=scene, grains=n, repeat=r, load=load, steps=solo_steps, solo=solo, pair=pair,
+                           threads2=threads2,
                            speedup=threads2 / solo, capacity=sum(pair) / solo, share=threads2 / sum(pair))
                 rows.append(row)
                 print(f"{scene:>8s} {n:6d} rep {r}: solo {solo:.3e}, pair {pair[0]:.3e} + {pair[1]:.3e}, "
@@ -120,7 +131,8 @@ def main():
         "# What two threads can give on this host, beside snowdem's two threads",
         "",
         f"Written by `python benchmarks/peers/host_capacity.py` on {started} ({meta['cpu']}, "
-        f"{meta['cpus']} cpus; each run timed over {args.seconds:g} s after {args.warmup} steps; bonded scene with "
+        f"{meta['cpus']} cpus; solo and pair runs timed over {args.seconds:g} s after {args.warmup} steps, the 2-thread "
+        f"run over the solo run's steps; bonded scene with "
         f"creep_interval {args.creep_interval}). Particle-steps/s of the peer scene; medians of "
         f"{args.repeats} repeats (min-max). solo: one 1-thread process; pair: two 1-thread processes "
         "timed together (sum of both); 2 threads: one 2-thread process. Host capacity = pair / solo, "
