@@ -638,9 +638,10 @@ def test_results_record_their_provenance(files, tmp_path):
     else:
         assert p["git_revision"] == sd._core.build_git_revision
         assert p["git_revision_source"] == "C++ build configuration"
-    # threads=0 records the count actually used
+    # threads=0 records the count actually used (by the grains: test_auto_threads.py)
     r0 = sd.compression_test(s, **{**KW, "threads": 0})
-    assert r0.settings["provenance"]["threads_used"] == sd._core.max_threads() >= 1
+    assert r0.settings["provenance"]["threads_used"] == sd._core.auto_threads(s.n_grains) >= 1
+    assert r0.settings["provenance"]["threads_requested"] == 0
     # kept in the result file
     back = sd.load_result(str(d / "result.h5"))
     assert back.settings["provenance"] == json.loads(json.dumps(p))

@@ -236,7 +236,11 @@ PYBIND11_MODULE(_core, m) {
   m.attr("build_git_revision") = SNOWDEM_GIT_REVISION;
   m.attr("creep_split_limit") = kCreepSplitLimit;            // multi-rate creep's accuracy limit on (N - 1) x
   m.attr("auto_creep_split_target") = kAutoCreepSplitTarget;  // what creep_interval='auto' aims at
-  m.def("max_threads", &max_threads, "OpenMP threads a System with threads=0 uses (1 without OpenMP)");
+  m.def("max_threads", &max_threads, "OpenMP threads at most (OMP_NUM_THREADS, else the cores; 1 without OpenMP)");
+  m.def("auto_threads", [](std::size_t n_grains) { return auto_threads(n_grains); }, py::arg("n_grains"),
+        "OpenMP threads a System of n_grains grains built with threads=0 uses: one per kGrainsPerThread grains, "
+        "at least 1, at most max_threads()");
+  m.attr("grains_per_thread") = kGrainsPerThread;
 #ifdef _OPENMP
   m.attr("openmp") = true;
 #else

@@ -196,7 +196,7 @@ System::System(const Sample& sample, const SystemConfig& config) : cfg_(config) 
   require(std::isfinite(c.skin) && (c.skin < 0.0 || c.skin > 0.0), "skin", c.skin,
           "it must be > 0 m (or negative for automatic)");
 
-  nthreads_ = c.threads > 0 ? c.threads : max_threads();
+  nthreads_ = c.threads > 0 ? c.threads : auto_threads(sample.positions.size());
   time_scale_ = c.time_scale;
   if (c.skin > 0.0) {  // a skin beyond a few radii lists every pair: O(n^2) memory
     double rmax = 0.0;

@@ -104,7 +104,8 @@ class System(_core.System):
     time_scale : S >= 1; loading and dynamics run S times faster, rate laws see physical time
     physics : snowdem.Physics or dict of switches
     ice : snowdem.ice.IceParams with other constants
-    threads : OpenMP threads (0 = all)
+    threads : OpenMP threads (0 = automatic: one per 1,000 grains, at least one, at most all cores --
+        a small sample's step is too short for two threads to pay)
     **options : see ``snowdem.system.SYSTEM_OPTIONS``
     """
 

@@ -1,6 +1,8 @@
 // Thin OpenMP helpers, so the code also builds (serially) without OpenMP.
 #pragma once
 
+#include <cstddef>
+
 #ifdef _OPENMP
 #include <omp.h>
 #endif
@@ -29,6 +31,22 @@ inline int max_threads() {
 #else
   return 1;
 #endif
+}
+
+// Grains a thread needs before another thread pays: a step of a small sample is a few tens of
+// microseconds, and the threads' joins inside it cost more than the second thread gives. Measured
+// on the 2-vCPU AMD EPYC host (two threads / one thread, the bonded and unbonded peer scenes,
+// benchmarks/results/scaling_2026-12-21_epyc.json): x1.02 / x0.98 at 1,000 grains, x1.36 / x1.21 at
+// 2,000, x1.65 / x1.65 at 5,000; the demo's 147-grain sample x0.84 (0.72-0.89, 2026-12-22, in one
+// process, alternating): slower on two.
+constexpr int kGrainsPerThread = 1000;
+
+// The threads of a System built with threads = 0: one per kGrainsPerThread grains, at least one,
+// at most the OpenMP maximum (OMP_NUM_THREADS, else the cores).
+inline int auto_threads(std::size_t n_grains) {
+  const std::size_t wanted = n_grains / static_cast<std::size_t>(kGrainsPerThread);
+  const int most = max_threads();
+  return wanted < 1 ? 1 : wanted >= static_cast<std::size_t>(most) ? most : static_cast<int>(wanted);
 }
 
 }  // namespace snowdem

@@ -113,7 +113,7 @@ struct SystemConfig {
   double max_speed = 100.0;             // m/s (simulation velocity) counted as a blow-up: no grain
                                         // of a snow test legitimately moves this fast
   long energy_check_interval = 2000;    // steps
-  int threads = 0;                      // 0 = OpenMP default
+  int threads = 0;                      // 0 = automatic (auto_threads of parallel.hpp: by the grains)
   // Integrate the grains' orientation quaternions. They are output only -- no force on a sphere
   // depends on them -- so a run that never reads them (compression_test, the peer benchmark)
   // skips their update, 4-5 % of a bonded step; orientations then raise instead of lying.
