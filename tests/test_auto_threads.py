@@ -44,5 +44,5 @@ def _grains(n, seed=0):
 @pytest.mark.parametrize("n", [147, 2000])
 def test_a_system_uses_the_rule(n):
     s = _grains(n)
-    assert sd.System(s, temperature_c=-10).threads == _core.auto_threads(n)
+    assert sd.System(s, temperature_c=-10).threads == max(1, min(_core.max_threads(), n // 1000))
     assert sd.System(s, temperature_c=-10, threads=2).threads == 2  # an explicit count is kept
