@@ -31,7 +31,8 @@ def main():
     ap.add_argument("--rates", type=float, nargs="+", default=list(TABLE1_RATES))
     ap.add_argument("--final-strain", type=float, default=0.3)
     ap.add_argument("--temperature-c", type=float, default=-10.0)
-    ap.add_argument("--threads", type=int, default=0, help="0 = all cores")
+    ap.add_argument("--threads", type=int, default=0,
+                    help="0 = automatic (one thread per 1,000 grains, at most all cores: 2 for the paper's 408 sample)")
     ap.add_argument("--out", default=os.path.join(os.path.dirname(__file__), "results", "time_to_solution.json"))
     args = ap.parse_args()
 
@@ -40,7 +41,7 @@ def main():
     generation_wall = time.perf_counter() - t0
     out = {"meta": {"preset": args.preset, "n_grains": int(sample.n_grains), "n_bonds": int(sample.n_bonds),
                     "final_strain": args.final_strain, "temperature_c": args.temperature_c,
-                    "threads": args.threads or sd._core.max_threads(), "target_wall_s": TARGET_WALL_S,
+                    "threads": args.threads or sd._core.auto_threads(sample.n_grains), "target_wall_s": TARGET_WALL_S,
                     "generation_wall_s": generation_wall, "snowdem_version": sd.__version__,
                     "build_info": sd.build_info, "machine": platform.platform(), "cpu": cpu_model(), "cpu_count": os.cpu_count(),
                     "time": time.strftime("%Y-%m-%dT%H:%M:%S")},
