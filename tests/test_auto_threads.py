@@ -6,11 +6,12 @@ import os
 import subprocess
 import sys
 
-import numpy as np
 import pytest
 
 import snowdem as sd
 from snowdem import _core
+
+from bonded import cube_packing
 
 
 def test_rule_against_its_formula():
@@ -33,16 +34,9 @@ def test_rule_follows_omp_num_threads():
         assert (most, big, mid) == (3, 3, 2)
 
 
-def _grains(n, seed=0):
-    rng = np.random.default_rng(seed)
-    side = int(np.ceil(n ** (1 / 3)))
-    idx = np.array([(i, j, k) for i in range(side) for j in range(side) for k in range(side)][:n], dtype=float)
-    r = 1e-3
-    return sd.Sample(idx * 2.2 * r + rng.uniform(0, 0.1 * r, (n, 3)), np.full(n, r))
-
-
-@pytest.mark.parametrize("n", [147, 2000])
-def test_a_system_uses_the_rule(n):
-    s = _grains(n)
+@pytest.mark.parametrize("n_side", [5, 13])  # 125 and 2,197 grains: one thread, then two (on 2+ cores)
+def test_a_system_uses_the_rule(n_side):
+    pos, radii, _ = cube_packing(n_side)
+    s, n = sd.Sample(pos, radii), len(radii)
     assert sd.System(s, temperature_c=-10).threads == max(1, min(_core.max_threads(), n // 1000))
     assert sd.System(s, temperature_c=-10, threads=2).threads == 2  # an explicit count is kept

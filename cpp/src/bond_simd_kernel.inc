@@ -412,7 +412,7 @@ inline void form_head_rest(const BondKernelArgs& a, double inv_T, const V3& dx, 
     h2 = sel(h2 < 0.0, splat(0.0), h2);
     h.h_grow = vsqrt(h2);
   } else {
-    h.h_grow = splat(0.0);  // (not read)
+    h.h_grow = splat(0.0);  // not read; set so that no path leaves it uninitialised (GCC warned)
   }
 }
 
