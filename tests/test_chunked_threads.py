@@ -1,10 +1,12 @@
-"""The bond update and the gather run in chunks of fixed size that the threads share out as they
-go (cpp/include/snowdem/chunks.hpp): a thread done with its own run of chunks takes the others'
-last ones. Which thread runs which chunk changes from run to run; nothing else may. Every bond
-and every grain writes only its own rows, and each chunk's sums go to the chunk's own slot and are
-added in chunk order, so the state is bit-identical for any thread count, and so are the ledger's
-entries summed over the chunks (creep, fracture and the gather's global damping) -- which with
-the static split of the threads before were grouped by thread and differed in the last digits.
+"""The bond update, the pairs' contacts, the drift and the gather run in chunks of fixed size that
+the threads share out as they go (cpp/include/snowdem/chunks.hpp): a thread done with its own run
+of chunks takes the others' last ones. Which thread runs which chunk changes from run to run;
+nothing else may. Every bond, pair and grain writes only its own rows, and each chunk's sums go
+to the chunk's own slot and are added in chunk order (the walls' contacts likewise, in fixed
+chunks of each wall's candidates), so the state is bit-identical for any thread count, and so are
+the ledger's entries summed over the chunks (creep, fracture, the gather's global damping, the
+contacts' friction and damping) -- which with the static split of the threads before were grouped
+by thread and differed in the last digits.
 """
 import numpy as np
 import pytest
@@ -14,7 +16,8 @@ from bonded import cube_packing, squeezed
 STATE = ("positions", "velocities", "angular_velocities", "forces", "torques")
 BOND_STATE = ("normal_stress", "shear_stress", "torsion_stress", "bending_stress", "radius", "intact")
 # summed chunk by chunk (bond_forces.cpp, forces.cpp)
-CHUNK_SUMS = ("dissipated_creep", "dissipated_fracture", "dissipated_global_damping")
+CHUNK_SUMS = ("dissipated_creep", "dissipated_fracture", "dissipated_global_damping", "dissipated_friction",
+              "dissipated_contact_damping")
 
 
 def _squeezed_cube(threads):
@@ -61,3 +64,23 @@ def test_fewer_chunks_than_threads(n_side):
     assert runs[1][2] > 0.0
     assert np.array_equal(runs[0][0], runs[1][0]) and np.array_equal(runs[0][1], runs[1][1])
     assert runs[0][2] == runs[1][2]
+
+
+def test_applied_loads_and_the_ice_contact_law_give_the_same_sums_on_any_thread_count():
+    # the drift's external work and the ice law's plastic dissipation, summed chunk by chunk: an
+    # unbonded 1,728-grain cube (7 chunks of grains) under a downward load on every grain, squeezed
+    # between plates, with the ice contact law
+    pos, radii, _ = cube_packing(n_side=12)
+    runs = []
+    for threads in (1, 2, 3):
+        system, _ = squeezed(pos, radii, np.zeros((0, 2), int), speed=2.0, temperature_c=-5, threads=threads,
+                             dt=4e-7, contact_law="ice")
+        system.external_forces[:] = (0.0, 0.0, -1e-3)
+        system.run(400)
+        runs.append((np.array(system.positions), system.energy()))
+    ref_pos, ref_energy = runs[0]
+    assert ref_energy["external_work"] > 0.0 and ref_energy["dissipated_plastic"] > 0.0
+    for pos_t, energy in runs[1:]:
+        assert np.array_equal(pos_t, ref_pos)
+        for k in ("external_work", "dissipated_plastic", "dissipated_friction", "dissipated_contact_damping"):
+            assert energy[k] == ref_energy[k], (k, energy[k] - ref_energy[k])

@@ -66,12 +66,15 @@ inline V gather(const double* base, const long long* off) {
   for (int l = 0; l < W; ++l) v[l] = base[off[l]];
   return v;
 }
+// (through one pointer a lane: with base[off + 1] and base[off + 2] GCC formed and spilled each
+// field's byte offset; x1.009-1.028 of the bonded step, AVX2, in-process, session 24)
 inline V3 gather3(const double* base, const long long* off) {
   V3 r = {};
   for (int l = 0; l < W; ++l) {
-    r.x[l] = base[off[l]];
-    r.y[l] = base[off[l] + 1];
-    r.z[l] = base[off[l] + 2];
+    const double* row = base + off[l];
+    r.x[l] = row[0];
+    r.y[l] = row[1];
+    r.z[l] = row[2];
   }
   return r;
 }

@@ -18,7 +18,6 @@ template <ContactLawKind L>
 void System::pair_forces_() {
   const std::size_t np = nl_.size();
   const double dt = dt_;
-  std::vector<Dissipation> tl(nthreads_);
   const Vec3* pos = st_.pos.data();
   const Vec3* vel = st_.vel.data();
   const Vec3* w = st_.angvel.data();
@@ -28,49 +27,58 @@ void System::pair_forces_() {
   const double t_form = cfg_.bond_formation_time;
   std::uint8_t* live = pair_live_.data();
   int forming = 0;  // any contact flagged to sinter (form_bonds_ turns them into bonds after the bonds' step)
+  // The pairs in chunks of kPairChunk, balanced between the threads as they go (chunks.hpp), each
+  // chunk's dissipation in its own slot, added in chunk order below: a thread held up by the host
+  // no longer keeps its partner waiting for its static half, and the ledger is the same to the
+  // bit for any thread count (with the per-thread sums of before it was not).
+  pair_chunks_.reset(np, kPairChunk, nthreads_);
+  pair_dissipation_.assign(pair_chunks_.chunks(), Dissipation());
 #pragma omp parallel num_threads(nthreads_) reduction(| : forming)
   {
-    Dissipation dis;
-#pragma omp for schedule(static)
-    for (std::size_t k = 0; k < np; ++k) {
-      ContactHistory& h = nl_.hist[k];
-      const std::uint32_t i = nl_.pi[k], j = nl_.pj[k];
-      const Vec3 dx = pos[j] - pos[i];
-      const double rs = rad[i] + rad[j];
-      const double d2 = dx.squaredNorm();
-      // apart and not touching before (or bonded): nothing to do, without a look at the history
-      if (!live[k] && d2 >= rs * rs) continue;
-      if ((h.flags & ContactHistory::kBonded) || (d2 >= rs * rs && !(h.flags & ContactHistory::kTouching))) {
-        if (live[k]) clear_pair_slots_(k);  // zeroed once, when the pair stops carrying force
-        continue;
-      }
-      const double dist = std::sqrt(d2);
-      ContactKinematics kin;
-      kin.overlap = rs - dist;
-      kin.n = dx / dist;
-      const double li = rad[i] - 0.5 * kin.overlap, lj = rad[j] - 0.5 * kin.overlap;
-      kin.vrel = (vel[j] - w[j].cross(lj * kin.n)) - (vel[i] + w[i].cross(li * kin.n));
-      kin.R_eff = rad[i] * rad[j] / rs;
-      kin.m_eff = mass[i] * mass[j] / (mass[i] + mass[j]);
-      Vec3 F;
-      if (contact_force<L>(pair_law_, kin, dt, h, F, dis)) {
-        const Vec3 nxF = kin.n.cross(F);
-        pair_F_[k] = F;
-        pair_Ti_[k] = li * nxF;
-        pair_Tj_[k] = lj * nxF;
-        live[k] = 1;
-        if (form && h.age >= t_form) {
-          h.flags |= ContactHistory::kFormBond;
-          forming = 1;
+    const int t = thread_id();
+    std::size_t c, k_begin, k_end;
+    while (pair_chunks_.next(t, c, k_begin, k_end)) {
+      Dissipation dis;  // the chunk's, stored into its slot at the end
+      for (std::size_t k = k_begin; k < k_end; ++k) {
+        ContactHistory& h = nl_.hist[k];
+        const std::uint32_t i = nl_.pi[k], j = nl_.pj[k];
+        const Vec3 dx = pos[j] - pos[i];
+        const double rs = rad[i] + rad[j];
+        const double d2 = dx.squaredNorm();
+        // apart and not touching before (or bonded): nothing to do, without a look at the history
+        if (!live[k] && d2 >= rs * rs) continue;
+        if ((h.flags & ContactHistory::kBonded) || (d2 >= rs * rs && !(h.flags & ContactHistory::kTouching))) {
+          if (live[k]) clear_pair_slots_(k);  // zeroed once, when the pair stops carrying force
+          continue;
         }
-      } else if (live[k]) {
-        clear_pair_slots_(k);
+        const double dist = std::sqrt(d2);
+        ContactKinematics kin;
+        kin.overlap = rs - dist;
+        kin.n = dx / dist;
+        const double li = rad[i] - 0.5 * kin.overlap, lj = rad[j] - 0.5 * kin.overlap;
+        kin.vrel = (vel[j] - w[j].cross(lj * kin.n)) - (vel[i] + w[i].cross(li * kin.n));
+        kin.R_eff = rad[i] * rad[j] / rs;
+        kin.m_eff = mass[i] * mass[j] / (mass[i] + mass[j]);
+        Vec3 F;
+        if (contact_force<L>(pair_law_, kin, dt, h, F, dis)) {
+          const Vec3 nxF = kin.n.cross(F);
+          pair_F_[k] = F;
+          pair_Ti_[k] = li * nxF;
+          pair_Tj_[k] = lj * nxF;
+          live[k] = 1;
+          if (form && h.age >= t_form) {
+            h.flags |= ContactHistory::kFormBond;
+            forming = 1;
+          }
+        } else if (live[k]) {
+          clear_pair_slots_(k);
+        }
       }
+      pair_dissipation_[c] = dis;
     }
-    tl[thread_id()] = dis;
   }
   bonds_forming_ = forming != 0;
-  for (const Dissipation& d : tl) {
+  for (const Dissipation& d : pair_dissipation_) {
     ledger_.friction += d.friction;
     ledger_.plastic += d.plastic;
     ledger_.contact_damping += d.damping;
@@ -100,34 +108,40 @@ void System::clear_pair_slots_(std::size_t k) {
 }
 
 // One wall's contacts, inside the parallel region of walls_and_gather_ (an orphaned loop that
-// does not wait: each wall writes only its own slots).
+// does not wait: each wall writes only its own slots), in chunks of kWallChunk candidates, each
+// chunk's dissipation in its own slot of `dis` (so that the sums do not depend on the threads).
 template <ContactLawKind L>
-void System::wall_forces_(Wall& wall, Dissipation& dis) {
-  const std::size_t nc = wall.candidates.size();
+void System::wall_forces_(Wall& wall, Dissipation* dis) {
+  const std::size_t nc = wall.candidates.size(), chunks = (nc + kWallChunk - 1) / kWallChunk;
   const double dt = dt_;
   Vec3* F_slot = wall_F_.data() + wall.slot_begin;
   Vec3* T_slot = wall_T_.data() + wall.slot_begin;
   std::uint8_t* live = wall_live_.data() + wall.slot_begin;
 #pragma omp for schedule(static) nowait
-  for (std::size_t c = 0; c < nc; ++c) {
-    const std::uint32_t i = wall.candidates[c];
-    ContactHistory& h = wall.hist[i];
-    live[c] = 0;
-    double ov, lever;
-    ContactKinematics kin;
-    wall_geometry(wall, st_.pos[i], st_.radius[i], ov, kin.n, lever);
-    if (ov <= 0.0 && !(h.flags & ContactHistory::kTouching)) continue;
-    kin.overlap = ov;
-    // the wall is "grain j": contact point velocity of the wall minus the grain's
-    kin.vrel = wall.velocity - (st_.vel[i] + st_.angvel[i].cross(lever * kin.n));
-    kin.R_eff = st_.radius[i];
-    kin.m_eff = st_.mass[i];
-    Vec3 F;
-    if (contact_force<L>(wall.law, kin, dt, h, F, dis)) {
-      F_slot[c] = F;
-      T_slot[c] = lever * kin.n.cross(F);
-      live[c] = 1;
+  for (std::size_t q = 0; q < chunks; ++q) {
+    Dissipation d;
+    const std::size_t c_end = std::min(nc, (q + 1) * kWallChunk);
+    for (std::size_t c = q * kWallChunk; c < c_end; ++c) {
+      const std::uint32_t i = wall.candidates[c];
+      ContactHistory& h = wall.hist[i];
+      live[c] = 0;
+      double ov, lever;
+      ContactKinematics kin;
+      wall_geometry(wall, st_.pos[i], st_.radius[i], ov, kin.n, lever);
+      if (ov <= 0.0 && !(h.flags & ContactHistory::kTouching)) continue;
+      kin.overlap = ov;
+      // the wall is "grain j": contact point velocity of the wall minus the grain's
+      kin.vrel = wall.velocity - (st_.vel[i] + st_.angvel[i].cross(lever * kin.n));
+      kin.R_eff = st_.radius[i];
+      kin.m_eff = st_.mass[i];
+      Vec3 F;
+      if (contact_force<L>(wall.law, kin, dt, h, F, d)) {
+        F_slot[c] = F;
+        T_slot[c] = lever * kin.n.cross(F);
+        live[c] = 1;
+      }
     }
+    dis[q] = d;
   }
 }
 
@@ -162,9 +176,13 @@ void System::index_wall_slots_() {
 // and three more (a short step is dominated by the regions' start and end).
 System::GatherSums System::walls_and_gather_(bool kick, double h) {
   if (!wall_slots_valid_) index_wall_slots_();
-  const std::size_t nw = walls_.size(), nt = static_cast<std::size_t>(nthreads_);
+  const std::size_t nw = walls_.size();
   const bool damp = cfg_.local_damping > 0.0;
-  wall_dissipation_.assign(nw * nt, Dissipation());
+  // each wall's chunks of candidates, wall after wall, one dissipation slot each
+  wall_chunk_first_.assign(nw + 1, 0);
+  for (std::size_t k = 0; k < nw; ++k)
+    wall_chunk_first_[k + 1] = wall_chunk_first_[k] + (walls_[k].candidates.size() + kWallChunk - 1) / kWallChunk;
+  wall_dissipation_.assign(wall_chunk_first_[nw], Dissipation());
   // the grains in chunks balanced between the threads as they go (chunks.hpp), each chunk's
   // sums in its own slot
   grain_chunks_.reset(st_.n, kGrainChunk, nthreads_);
@@ -174,7 +192,7 @@ System::GatherSums System::walls_and_gather_(bool kick, double h) {
     const std::size_t t = static_cast<std::size_t>(thread_id());
     for (std::size_t k = 0; k < nw; ++k) {
       Wall& w = walls_[k];
-      Dissipation& dis = wall_dissipation_[k * nt + t];
+      Dissipation* dis = wall_dissipation_.data() + wall_chunk_first_[k];
       if (w.law.kind == ContactLawKind::Hertz) wall_forces_<ContactLawKind::Hertz>(w, dis);
       else wall_forces_<ContactLawKind::Ice>(w, dis);
     }
@@ -195,8 +213,8 @@ System::GatherSums System::walls_and_gather_(bool kick, double h) {
     const double work = on_grains.dot(w.velocity) * dt;  // work of the wall on the grains
     w.work += work;
     ledger_.wall_work += work;
-    for (std::size_t t = 0; t < nt; ++t) {
-      const Dissipation& d = wall_dissipation_[k * nt + t];
+    for (std::size_t q = wall_chunk_first_[k]; q < wall_chunk_first_[k + 1]; ++q) {
+      const Dissipation& d = wall_dissipation_[q];
       ledger_.friction += d.friction;
       ledger_.plastic += d.plastic;
       ledger_.contact_damping += d.damping;

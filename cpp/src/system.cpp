@@ -779,14 +779,15 @@ void System::step_with_noted_loads() {
   const double h = 0.5 * dt_;
   const bool rot = cfg_.physics.rotation;
   // first half kick and drift, orientations, and the displacement since the last neighbour
-  // build: one pass (one parallel region) over each thread's own contiguous share of grains,
-  // whose partial sums are combined in thread order afterwards
+  // build: one pass (one parallel region) over the grains in chunks balanced between the threads
+  // as they go (chunks.hpp), each chunk's partial sums in its own slot, combined in chunk order
+  // afterwards (the same for any thread count)
   const bool track = nl_.ref_pos.size() == n;
-  step_partials_.assign(static_cast<std::size_t>(nthreads_), StepPartial());
+  grain_chunks_.reset(n, kGrainChunk, nthreads_);
+  step_partials_.assign(grain_chunks_.chunks(), StepPartial());
 #pragma omp parallel num_threads(nthreads_)
   {
-    const std::size_t team = static_cast<std::size_t>(num_threads()), t = static_cast<std::size_t>(thread_id());
-    const std::size_t begin = n * t / team, end = n * (t + 1) / team;
+    const int t = thread_id();
     // raw pointers, so that the stores through them do not make the compiler reload every
     // array's address from the System at each grain
     Vec3* __restrict pos = st_.pos.data();
@@ -801,19 +802,23 @@ void System::step_with_noted_loads() {
     const double* __restrict inv_I = st_.inv_inertia.data();
     const double dt = dt_;
     const bool loads = external_loads_;
-    StepPartial p;
-    for (std::size_t i = begin; i < end; ++i) {
-      vel[i] += h * inv_m[i] * F[i];
-      pos[i] += dt * vel[i];
-      const double a = pos[i].cwiseAbs().maxCoeff();
-      if (!(a <= p.max_coordinate)) p.max_coordinate = std::isnan(a) ? std::numeric_limits<double>::infinity() : a;
-      if (track) p.max_displacement2 = std::max(p.max_displacement2, (pos[i] - ref[i]).squaredNorm());
-      if (loads) p.external_work += dt * (F_ext[i].dot(vel[i]) + T_ext[i].dot(w[i]));
-      if (!rot) w[i].setZero();  // without rotation, spins are not part of the model
-      if (rot) w[i] += h * inv_I[i] * torque[i];
+    std::size_t c, begin, end;
+    while (grain_chunks_.next(t, c, begin, end)) {
+      StepPartial p;
+      for (std::size_t i = begin; i < end; ++i) {
+        vel[i] += h * inv_m[i] * F[i];
+        pos[i] += dt * vel[i];
+        const double a = pos[i].cwiseAbs().maxCoeff();
+        if (!(a <= p.max_coordinate)) p.max_coordinate = std::isnan(a) ? std::numeric_limits<double>::infinity() : a;
+        if (track) p.max_displacement2 = std::max(p.max_displacement2, (pos[i] - ref[i]).squaredNorm());
+        if (loads) p.external_work += dt * (F_ext[i].dot(vel[i]) + T_ext[i].dot(w[i]));
+        if (!rot) w[i].setZero();  // without rotation, spins are not part of the model
+        if (rot) w[i] += h * inv_I[i] * torque[i];
+      }
+      if (rot && cfg_.track_orientations)
+        advance_orientations(st_.quat.data() + 4 * begin, st_.angvel[begin].data(), end - begin, h);
+      step_partials_[c] = p;
     }
-    if (rot && cfg_.track_orientations && end > begin) advance_orientations(st_.quat.data() + 4 * begin, st_.angvel[begin].data(), end - begin, h);
-    step_partials_[t] = p;
   }
   double ext_work = 0.0, pmax = 0.0, disp2 = track ? 0.0 : std::numeric_limits<double>::infinity();
   for (const StepPartial& p : step_partials_) {
@@ -923,10 +928,11 @@ std::size_t System::memory_bytes() const {
                   bytes(st_.inv_inertia);
   b += bytes(nl_.pi) + bytes(nl_.pj) + bytes(nl_.first) + bytes(nl_.as_second) + bytes(nl_.hist) + bytes(nl_.ref_pos);
   b += bonds_.memory_bytes() + bytes(bond_history_) + bytes(bond_id_) + bytes(bond_first_) + bytes(bond_second_) + bytes(bond_exclusion_);
-  b += bytes(pair_F_) + bytes(pair_Ti_) + bytes(pair_Tj_) + bytes(pair_live_);
+  b += bytes(pair_F_) + bytes(pair_Ti_) + bytes(pair_Tj_) + bytes(pair_live_) + bytes(pair_dissipation_);
   b += bytes(bond_F_) + bytes(bond_Ti_) + bytes(bond_Tj_) + bytes(bond_gather_slots_);
   b += bytes(bond_mode_);
-  b += bytes(wall_F_) + bytes(wall_T_) + bytes(wall_live_) + bytes(wall_slots_) + bytes(wall_dissipation_);
+  b += bytes(wall_F_) + bytes(wall_T_) + bytes(wall_live_) + bytes(wall_slots_) + bytes(wall_dissipation_) +
+       bytes(wall_chunk_first_) + bytes(step_partials_);
   for (const Wall& w : walls_) b += bytes(w.hist) + bytes(w.candidates);
   return b;
 }

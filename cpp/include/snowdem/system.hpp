@@ -267,7 +267,7 @@ class System {
   void evaluate_forces_();
   template <ContactLawKind L> void pair_forces_();
   template <ContactLawKind L> void bond_forces_();
-  template <ContactLawKind L> void wall_forces_(Wall& w, Dissipation& dis);
+  template <ContactLawKind L> void wall_forces_(Wall& w, Dissipation* dis);
   GatherSums walls_and_gather_(bool kick, double h);
   template <bool kDamp, bool kKick, bool kExternal>
   void gather_grains_(double h, std::size_t begin, std::size_t end, GatherSums& sums);
@@ -327,7 +327,11 @@ class System {
   std::vector<std::uint8_t> wall_live_;
   Csr wall_slots_;
   bool wall_slots_valid_ = false;
-  std::vector<Dissipation> wall_dissipation_;  // per wall and thread, combined in that order
+  // per chunk of a wall's candidates (kWallChunk), wall after wall (wall k's from wall_chunk_first_[k]),
+  // combined in that order
+  static constexpr std::size_t kWallChunk = 256;
+  std::vector<Dissipation> wall_dissipation_;
+  std::vector<std::size_t> wall_chunk_first_;
   std::vector<GatherSums> gather_sums_;        // per chunk of grains, combined in chunk order
   // the bond update's and the gather's chunks (chunks.hpp): fixed sizes, so that the sums are
   // grouped the same way for any thread count; for 20,000 grains (51,500 bonds) about 100 chunks
@@ -336,7 +340,11 @@ class System {
   // many grains (benchmarks/README.md session 18).
   static constexpr std::size_t kBondChunk = 512, kGrainChunk = 256;
   static_assert(kBondChunk % simd::kBondTile == 0, "bond chunks are whole tiles");
-  ChunkQueue bond_chunks_, grain_chunks_;
+  // the pairs' chunks likewise: 1,024 pairs, a few microseconds at one thread (most pairs of the
+  // Verlet list do not touch and cost a few ns); not tuned
+  static constexpr std::size_t kPairChunk = 1024;
+  ChunkQueue bond_chunks_, grain_chunks_, pair_chunks_;
+  std::vector<Dissipation> pair_dissipation_;  // per chunk of pairs, combined in chunk order
   // scratch of the vectorised bond kernel: failure mode per bond (or broken before the step)
   std::vector<std::uint8_t> bond_mode_;
   BondKernelFn bond_kernel_fn_ = nullptr;
@@ -364,7 +372,7 @@ class System {
   struct StepPartial {
     double external_work = 0.0, max_coordinate = 0.0, max_displacement2 = 0.0;
   };
-  std::vector<StepPartial> step_partials_;
+  std::vector<StepPartial> step_partials_;  // per chunk of grains (grain_chunks_), combined in chunk order
   double energy_ref_ = 0.0, energy_scale_ = 0.0;
   bool energy_ref_set_ = false;
   bool forces_valid_ = false;
