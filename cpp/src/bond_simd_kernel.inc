@@ -67,7 +67,8 @@ inline V gather(const double* base, const long long* off) {
   return v;
 }
 // (through one pointer a lane: with base[off + 1] and base[off + 2] GCC formed and spilled each
-// field's byte offset; x1.009-1.028 of the bonded step, AVX2, in-process, session 24)
+// field's byte offset; the bonded step x1.01-1.03 at 5,000 grains, x1.00-1.01 at 20,000, AVX2,
+// in-process, session 24: little, but the same bits and simpler)
 inline V3 gather3(const double* base, const long long* off) {
   V3 r = {};
   for (int l = 0; l < W; ++l) {
