@@ -66,3 +66,21 @@ def test_nan_is_reported_not_propagated():
     s.velocities[0] = [np.nan, 0, 0]
     msg = _run_expect_blowup(s, steps=10)
     assert "non-finite" in msg and "grain 0" in msg
+
+
+@pytest.mark.parametrize("field", ["external_forces", "external_torques"])
+@pytest.mark.parametrize("value", [float("nan"), float("inf")])
+def test_a_non_finite_load_is_caught_in_the_step_it_enters(field, value):
+    # the gather's kick sums every grain's squared speed and spin and 0 x its coordinates into one
+    # probe per chunk (forces.cpp): a NaN or inf in one grain's velocity or spin -- here from a load
+    # on the 300th of 600 grains, in its third chunk -- must still stop the run in that step,
+    # naming the grain, before the bad value reaches a position
+    n, r = 600, 2.5e-3
+    pos = np.stack([np.arange(n) * 3 * r, np.zeros(n), np.zeros(n)], axis=1)
+    s = sd.System(sd.Sample(pos, np.full(n, r)), gravity=(0, 0, 0), threads=2)
+    s.run(5)
+    getattr(s, field)[300] = [0.0, value, 0.0]
+    with pytest.raises(sd.NumericalInstabilityError, match="grain 300 has a non-finite") as err:
+        s.run(10)
+    assert "step 6 " in str(err.value)
+    assert np.all(np.isfinite(s.positions))

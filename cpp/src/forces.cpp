@@ -258,6 +258,7 @@ void System::gather_grains_(double h, std::size_t begin, std::size_t end, Gather
   GatherSums s;
   const bool slots = gather_slots_;
   const std::uint32_t K = slots ? System::kGatherSlots : 0;  // rows a grain's bond slots hold per side
+  double probe = 0.0;  // the kicked grains' finiteness, summed (below)
   for (std::size_t p = begin; p < end; ++p) {
     Vec3 F = mass[p] * g;
     Vec3 T = Vec3::Zero();
@@ -327,10 +328,17 @@ void System::gather_grains_(double h, std::size_t begin, std::size_t end, Gather
       vel[p] += h * inv_m[p] * F;
       if (rot) spin[p] += h * inv_I[p] * T;
       const double v2 = vel[p].squaredNorm();
-      if (!(std::isfinite(v2) && all_finite(pos[p]) && std::isfinite(spin[p].squaredNorm()))) ++s.bad;
+      const Vec3& x = pos[p];
+      // a NaN or inf in any of them makes the probe NaN or inf (0 * inf is NaN), tested once per
+      // chunk below: three tests a grain cost the unbonded step 3-6 %, the bonded 0-2 %, measured
+      // in-process (benchmarks/README.md, session 24)
+      probe += v2 + spin[p].squaredNorm() + 0.0 * (x[0] + x[1] + x[2]);
       if (v2 > s.vmax2) s.vmax2 = v2;
     }
   }
+  // (finite values overflow the probe only past 1e150 m/s or rad/s; check_health_ then finds
+  // every grain finite and goes on to its speed test)
+  if (kKick && !std::isfinite(probe)) ++s.bad;
   sums = s;
 }
 
