@@ -23,7 +23,6 @@ import argparse
 import os
 import statistics
 import sys
-import time
 
 import numpy as np
 
@@ -31,7 +30,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
 
 import common  # noqa: E402
-import snowdem  # noqa: E402
+import in_process  # noqa: E402
 import snowdem_run  # noqa: E402
 
 
@@ -44,13 +43,7 @@ def measure(n, kernels, rounds, chunk, creep_interval, workdir):
         s.run(200)  # warm-up, as in run.py
         systems.append(s)
     os.environ.pop("SNOWDEM_BOND_KERNEL", None)
-    times = [[] for _ in kernels]
-    for r in range(rounds):
-        order = range(len(kernels)) if r % 2 == 0 else reversed(range(len(kernels)))
-        for i in order:
-            t0 = time.perf_counter()
-            systems[i].run(chunk)
-            times[i].append(time.perf_counter() - t0)
+    times = in_process.alternate(systems, rounds, chunk)
     ref = systems[0]
     rows = []
     for i, k in enumerate(kernels):
@@ -59,10 +52,7 @@ def measure(n, kernels, rounds, chunk, creep_interval, workdir):
                    for f in ("positions", "velocities", "angular_velocities"))
         rows.append({"kernel": k, "ran": systems[i].bond_kernel, "grains": n,
                      "particle_steps_per_s": n * chunk / statistics.median(times[i]),
-                     "speed_vs_first_median": statistics.median(ratio),
-                     "speed_vs_first_q25": float(np.percentile(ratio, 25)),
-                     "speed_vs_first_q75": float(np.percentile(ratio, 75)),
-                     "speed_vs_first_min": min(ratio), "speed_vs_first_max": max(ratio),
+                     **in_process.ratio_summary(ratio, "speed_vs_first"),
                      "bit_identical_to_first": bool(same)})
     return rows
 
@@ -90,11 +80,8 @@ def main():
                   f"particle-steps/s, x{row['speed_vs_first_median']:.3f} of {args.kernels[0]} "
                   f"(quartiles {row['speed_vs_first_q25']:.3f}-{row['speed_vs_first_q75']:.3f}), "
                   f"bit-identical {row['bit_identical_to_first']}", flush=True)
-    out = {"written": time.strftime("%Y-%m-%dT%H:%M:%S"), "rounds": args.rounds, "chunk": args.chunk,
-           "creep_interval": args.creep_interval, "threads": 1, "load_average": os.getloadavg(),
-           "snowdem": {"version": snowdem.__version__, "build": snowdem.build_info, "file": snowdem.__file__},
-           "rows": rows}
-    common.write_json(args.out, out)
+    in_process.write_results(args.out, rows, rounds=args.rounds, chunk=args.chunk, creep_interval=args.creep_interval,
+                             threads=1)
 
 
 if __name__ == "__main__":

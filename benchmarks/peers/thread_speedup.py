@@ -13,9 +13,7 @@ per-size rates, the median speed-up with its quartiles, min and max. Measures on
 """
 import argparse
 import os
-import statistics
 import sys
-import time
 
 import numpy as np
 
@@ -23,7 +21,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
 
 import common  # noqa: E402
-import snowdem  # noqa: E402
+import in_process  # noqa: E402
 import snowdem._core  # noqa: E402
 import snowdem_run  # noqa: E402
 
@@ -38,19 +36,12 @@ def measure(scene_kind, n, rounds, chunk, workdir):
         s = snowdem_run.build(scene, bonded, threads)
         s.run(200)  # warm-up, as in run.py
         systems.append(s)
-    times = [[], []]
-    for r in range(rounds):
-        for i in ((0, 1) if r % 2 == 0 else (1, 0)):
-            t0 = time.perf_counter()
-            systems[i].run(chunk)
-            times[i].append(time.perf_counter() - t0)
+    times = in_process.alternate(systems, rounds, chunk)
     speedup = [a / b for a, b in zip(times[0], times[1])]
     same = all(np.array_equal(np.asarray(getattr(systems[0], f)), np.asarray(getattr(systems[1], f))) for f in STATE)
     return {"scene": scene_kind, "grains": n, "threads_run": [s.threads for s in systems],
             "particle_steps_per_s": [n * chunk * rounds / sum(t) for t in times],
-            "speedup_median": statistics.median(speedup),
-            "speedup_q25": float(np.percentile(speedup, 25)), "speedup_q75": float(np.percentile(speedup, 75)),
-            "speedup_min": min(speedup), "speedup_max": max(speedup), "speedups": speedup,
+            **in_process.ratio_summary(speedup, "speedup"), "speedups": speedup,
             "same_states": bool(same)}
 
 
@@ -77,11 +68,7 @@ def main():
                   f"{row['particle_steps_per_s'][1]:.3e} particle-steps/s; speed-up x{row['speedup_median']:.3f} "
                   f"(quartiles {row['speedup_q25']:.3f}-{row['speedup_q75']:.3f}, min {row['speedup_min']:.3f}, "
                   f"max {row['speedup_max']:.3f}); same states {row['same_states']}", flush=True)
-    out = {"written": time.strftime("%Y-%m-%dT%H:%M:%S"), "rounds": args.rounds, "chunk": args.chunk,
-           "load_average": os.getloadavg(),
-           "snowdem": {"version": snowdem.__version__, "build": snowdem.build_info, "file": snowdem.__file__},
-           "rows": rows}
-    common.write_json(args.out, out)
+    in_process.write_results(args.out, rows, rounds=args.rounds, chunk=args.chunk)
 
 
 if __name__ == "__main__":
