@@ -5,8 +5,8 @@ nothing else may. Every bond, pair and grain writes only its own rows, and each 
 to the chunk's own slot and are added in chunk order (the walls' contacts likewise, in fixed
 chunks of each wall's candidates), so the state is bit-identical for any thread count, and so are
 the ledger's entries summed over the chunks (creep, fracture, the gather's global damping, the
-contacts' friction and damping) -- which with the static split of the threads before were grouped
-by thread and differed in the last digits.
+contacts' friction, damping and plastic work, the applied loads' work) -- which with the static
+split of the threads before were grouped by thread and differed in the last digits.
 """
 import numpy as np
 import pytest
