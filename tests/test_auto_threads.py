@@ -38,5 +38,5 @@ def test_rule_follows_omp_num_threads():
 def test_a_system_uses_the_rule(n_side):
     pos, radii, _ = cube_packing(n_side)
     s, n = sd.Sample(pos, radii), len(radii)
-    assert sd.System(s, temperature_c=-10).threads == max(1, min(_core.max_threads(), n // 1000))
+    assert sd.System(s, temperature_c=-10).threads == _core.auto_threads(n)  # the rule, tested above
     assert sd.System(s, temperature_c=-10, threads=2).threads == 2  # an explicit count is kept

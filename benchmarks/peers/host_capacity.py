@@ -52,8 +52,9 @@ t0 = time.perf_counter()
 steps = 0
 if cfg.get("steps"):  # a given number of steps
     while steps < cfg["steps"]:
-        system.run(min(cfg["chunk"], cfg["steps"] - steps))
-        steps += min(cfg["chunk"], cfg["steps"] - steps)
+        k = min(cfg["chunk"], cfg["steps"] - steps)
+        system.run(k)
+        steps += k
 else:  # a given wall time
     while time.perf_counter() - t0 < cfg["seconds"]:
         system.run(cfg["chunk"])

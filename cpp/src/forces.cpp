@@ -150,9 +150,12 @@ void System::wall_forces_(Wall& wall, Dissipation* dis) {
 void System::index_wall_slots_() {
   const std::size_t n = st_.n;
   std::size_t total = 0;
-  for (Wall& w : walls_) {
+  wall_chunk_first_.assign(walls_.size() + 1, 0);  // each wall's chunks of candidates (wall_forces_)
+  for (std::size_t k = 0; k < walls_.size(); ++k) {
+    Wall& w = walls_[k];
     w.slot_begin = total;
     total += w.candidates.size();
+    wall_chunk_first_[k + 1] = wall_chunk_first_[k] + (w.candidates.size() + kWallChunk - 1) / kWallChunk;
   }
   wall_F_.assign(total, Vec3::Zero());
   wall_T_.assign(total, Vec3::Zero());
@@ -178,11 +181,7 @@ System::GatherSums System::walls_and_gather_(bool kick, double h) {
   if (!wall_slots_valid_) index_wall_slots_();
   const std::size_t nw = walls_.size();
   const bool damp = cfg_.local_damping > 0.0;
-  // each wall's chunks of candidates, wall after wall, one dissipation slot each
-  wall_chunk_first_.assign(nw + 1, 0);
-  for (std::size_t k = 0; k < nw; ++k)
-    wall_chunk_first_[k + 1] = wall_chunk_first_[k] + (walls_[k].candidates.size() + kWallChunk - 1) / kWallChunk;
-  wall_dissipation_.assign(wall_chunk_first_[nw], Dissipation());
+  wall_dissipation_.assign(wall_chunk_first_[nw], Dissipation());  // one slot per chunk of candidates
   // the grains in chunks balanced between the threads as they go (chunks.hpp), each chunk's
   // sums in its own slot
   grain_chunks_.reset(st_.n, kGrainChunk, nthreads_);

@@ -327,8 +327,8 @@ class System {
   std::vector<std::uint8_t> wall_live_;
   Csr wall_slots_;
   bool wall_slots_valid_ = false;
-  // per chunk of a wall's candidates (kWallChunk), wall after wall (wall k's from wall_chunk_first_[k]),
-  // combined in that order
+  // per chunk of a wall's candidates (kWallChunk), wall after wall (wall k's from wall_chunk_first_[k],
+  // set with the slots by index_wall_slots_), combined in that order
   static constexpr std::size_t kWallChunk = 256;
   std::vector<Dissipation> wall_dissipation_;
   std::vector<std::size_t> wall_chunk_first_;
