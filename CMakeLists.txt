@@ -31,12 +31,12 @@ message(STATUS "snowdem: Eigen ${Eigen3_VERSION} from ${Eigen3_DIR}")
 
 find_package(OpenMP COMPONENTS CXX)
 
-option(SNOWDEM_SIMD_BONDS "Vectorised bond kernels for SSE2, AVX2 and AVX-512, chosen at run time (x86-64, GCC)" ON)
+option(SNOWDEM_SIMD_BONDS "Vectorised bond kernels for SSE2, AVX2 and AVX-512, chosen at run time (x86-64, GCC or Clang)" ON)
 
 file(GLOB SNOWDEM_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cpp/src/*.cpp)
 list(FILTER SNOWDEM_SOURCES EXCLUDE REGEX "bond_simd_[a-z0-9_]+\\.cpp$")
 set(_snowdem_simd OFF)
-if(SNOWDEM_SIMD_BONDS AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
+if(SNOWDEM_SIMD_BONDS AND CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang" AND CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
   set(_snowdem_simd ON)
   set(_simd_dir ${CMAKE_CURRENT_SOURCE_DIR}/cpp/src)
   list(APPEND SNOWDEM_SOURCES ${_simd_dir}/bond_simd_sse2.cpp ${_simd_dir}/bond_simd_sse2_ahead.cpp ${_simd_dir}/bond_simd_avx2.cpp

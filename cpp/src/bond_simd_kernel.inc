@@ -15,6 +15,7 @@
 
 #include "snowdem/bond_simd.hpp"
 #include "snowdem/units.hpp"
+#include "snowdem/vector_shuffle.hpp"
 
 namespace snowdem {
 namespace simd {
@@ -95,23 +96,30 @@ inline void scatter3(double* base, const long long* off, const V3& v, Mask live)
 // The W vectors' lanes x0 y0 z0 x1 y1 z1 ... stored as 3 W consecutive doubles (the (nb, 3)
 // rows of W consecutive bonds): each of the three output vectors is two two-input shuffles,
 // x with y, then z, instead of 3 W lane-by-lane stores.
-#if SNOWDEM_SIMD_W == 2
-#define SNOWDEM_XY {{0, 2}, {0, 1}, {3, 0}}
-#define SNOWDEM_XYZ {{0, 1}, {2, 1}, {0, 3}}
-#elif SNOWDEM_SIMD_W == 4
-#define SNOWDEM_XY {{0, 4, 0, 1}, {5, 0, 2, 6}, {0, 3, 7, 0}}
-#define SNOWDEM_XYZ {{0, 1, 4, 3}, {0, 5, 2, 3}, {6, 1, 2, 7}}
-#elif SNOWDEM_SIMD_W == 8
-#define SNOWDEM_XY {{0, 8, 0, 1, 9, 0, 2, 10}, {0, 3, 11, 0, 4, 12, 0, 5}, {13, 0, 6, 14, 0, 7, 15, 0}}
-#define SNOWDEM_XYZ {{0, 1, 8, 3, 4, 9, 6, 7}, {10, 1, 2, 11, 4, 5, 12, 7}, {0, 13, 2, 3, 14, 5, 6, 15}}
-#endif
+// (Lane indices past W pick from the second input; the 0s fill lanes the next shuffle replaces.)
+#define SNOWDEM_ROW3(o, XY, XYZ) \
+  const V o = SNOWDEM_SHUFFLE(Mask, SNOWDEM_SHUFFLE(Mask, v.x, v.y, SNOWDEM_UNPAREN XY), v.z, SNOWDEM_UNPAREN XYZ)
+#define SNOWDEM_UNPAREN(...) __VA_ARGS__
 inline void store_rows3(double* dst, const V3& v) {
-  static const Mask xy[3] = SNOWDEM_XY, xyz[3] = SNOWDEM_XYZ;
-  for (int m = 0; m < 3; ++m) {
-    const V o = __builtin_shuffle(__builtin_shuffle(v.x, v.y, xy[m]), v.z, xyz[m]);
-    __builtin_memcpy(dst + m * W, &o, sizeof(V));
-  }
+#if SNOWDEM_SIMD_W == 2
+  SNOWDEM_ROW3(o0, (0, 2), (0, 1));
+  SNOWDEM_ROW3(o1, (0, 1), (2, 1));
+  SNOWDEM_ROW3(o2, (3, 0), (0, 3));
+#elif SNOWDEM_SIMD_W == 4
+  SNOWDEM_ROW3(o0, (0, 4, 0, 1), (0, 1, 4, 3));
+  SNOWDEM_ROW3(o1, (5, 0, 2, 6), (0, 5, 2, 3));
+  SNOWDEM_ROW3(o2, (0, 3, 7, 0), (6, 1, 2, 7));
+#elif SNOWDEM_SIMD_W == 8
+  SNOWDEM_ROW3(o0, (0, 8, 0, 1, 9, 0, 2, 10), (0, 1, 8, 3, 4, 9, 6, 7));
+  SNOWDEM_ROW3(o1, (0, 3, 11, 0, 4, 12, 0, 5), (10, 1, 2, 11, 4, 5, 12, 7));
+  SNOWDEM_ROW3(o2, (13, 0, 6, 14, 0, 7, 15, 0), (0, 13, 2, 3, 14, 5, 6, 15));
+#endif
+  __builtin_memcpy(dst, &o0, sizeof(V));
+  __builtin_memcpy(dst + W, &o1, sizeof(V));
+  __builtin_memcpy(dst + 2 * W, &o2, sizeof(V));
 }
+#undef SNOWDEM_ROW3
+#undef SNOWDEM_UNPAREN
 
 // gather3's three fields from rows of 4 doubles (x, y, z and the next grain's x, unused) moved
 // into lanes by shuffles: 8 loads, 4 inserts and 7 shuffles in place of 24 single loads and the
@@ -129,17 +137,28 @@ inline V3 gather3_rows(const double* base, const long long* off) {
   // by side; then whole fields
   V r[4];
   for (int k = 0; k < 4; ++k) {
+#if SNOWDEM_HAS_SHUFFLEVECTOR  // two rows joined into one vector
     Row4 lo, hi;
     __builtin_memcpy(&lo, base + off[k], sizeof(Row4));
     __builtin_memcpy(&hi, base + off[k + 4], sizeof(Row4));
     r[k] = __builtin_shufflevector(lo, hi, 0, 1, 2, 3, 4, 5, 6, 7);
+#else  // (GCC before 12 cannot widen by a shuffle)
+    __builtin_memcpy(reinterpret_cast<double*>(&r[k]), base + off[k], sizeof(Row4));
+    __builtin_memcpy(reinterpret_cast<double*>(&r[k]) + 4, base + off[k + 4], sizeof(Row4));
+#endif
   }
-  const Mask even = {0, 8, 2, 10, 4, 12, 6, 14}, odd = {1, 9, 3, 11, 5, 13, 7, 15};
-  const Mask first = {0, 1, 8, 9, 4, 5, 12, 13}, second = {2, 3, 10, 11, 6, 7, 14, 15};
-  const V xz01 = __builtin_shuffle(r[0], r[1], even), y01 = __builtin_shuffle(r[0], r[1], odd);
-  const V xz23 = __builtin_shuffle(r[2], r[3], even), y23 = __builtin_shuffle(r[2], r[3], odd);
-  return {__builtin_shuffle(xz01, xz23, first), __builtin_shuffle(y01, y23, first),
-          __builtin_shuffle(xz01, xz23, second)};
+#define SNOWDEM_EVEN 0, 8, 2, 10, 4, 12, 6, 14
+#define SNOWDEM_ODD 1, 9, 3, 11, 5, 13, 7, 15
+#define SNOWDEM_FIRST 0, 1, 8, 9, 4, 5, 12, 13
+#define SNOWDEM_SECOND 2, 3, 10, 11, 6, 7, 14, 15
+  const V xz01 = SNOWDEM_SHUFFLE(Mask, r[0], r[1], SNOWDEM_EVEN), y01 = SNOWDEM_SHUFFLE(Mask, r[0], r[1], SNOWDEM_ODD);
+  const V xz23 = SNOWDEM_SHUFFLE(Mask, r[2], r[3], SNOWDEM_EVEN), y23 = SNOWDEM_SHUFFLE(Mask, r[2], r[3], SNOWDEM_ODD);
+  return {SNOWDEM_SHUFFLE(Mask, xz01, xz23, SNOWDEM_FIRST), SNOWDEM_SHUFFLE(Mask, y01, y23, SNOWDEM_FIRST),
+          SNOWDEM_SHUFFLE(Mask, xz01, xz23, SNOWDEM_SECOND)};
+#undef SNOWDEM_EVEN
+#undef SNOWDEM_ODD
+#undef SNOWDEM_FIRST
+#undef SNOWDEM_SECOND
 }
 #endif
 
@@ -611,17 +630,24 @@ SNOWDEM_BLOCK_INLINE void block_rest(const BondKernelArgs& a, const H& hd, std::
     }
   }
   if (whole) {  // one narrowing store of the W failure modes (kBrokenBond in the broken lanes)
-    typedef std::uint8_t Bytes __attribute__((vector_size(W)));
     // each lane's low byte (0-3 or 255) by a byte shuffle: 5 instructions with 4 lanes, where a
     // narrowing conversion took every lane out to a general register (15)
     typedef std::uint8_t LaneBytes __attribute__((vector_size(8 * W)));
     const LaneBytes all = (LaneBytes)(live ? mode : msplat(kBrokenBond));
+#if SNOWDEM_HAS_SHUFFLEVECTOR
+    typedef std::uint8_t Bytes __attribute__((vector_size(W)));
 #if SNOWDEM_SIMD_W == 2
     const Bytes m8 = __builtin_shufflevector(all, all, 0, 8);
 #elif SNOWDEM_SIMD_W == 4
     const Bytes m8 = __builtin_shufflevector(all, all, 0, 8, 16, 24);
 #else
     const Bytes m8 = __builtin_shufflevector(all, all, 0, 8, 16, 24, 32, 40, 48, 56);
+#endif
+#else  // GCC before 12: the same bytes to the front of a full-width shuffle, the first W stored
+    typedef std::uint8_t LaneIdx __attribute__((vector_size(8 * W)));
+    LaneIdx front = {};
+    for (int l = 0; l < W; ++l) front[l] = static_cast<std::uint8_t>(8 * l);
+    const LaneBytes m8 = __builtin_shuffle(all, front);
 #endif
     __builtin_memcpy(a.mode + b0, &m8, W);
   } else {

@@ -82,7 +82,7 @@ struct Reader {
   }
   template <class T> void pod(T& v) {
     need(sizeof(T));
-    std::memcpy(&v, in.data() + at, sizeof(T));
+    std::memcpy(static_cast<void*>(&v), in.data() + at, sizeof(T));  // (T: trivially copyable values, Eigen vectors among them)
     at += sizeof(T);
   }
   template <class T> void vec(std::vector<T>& v) {

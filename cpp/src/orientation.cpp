@@ -6,6 +6,7 @@
 // to itself the compiler vectorised inside a grain (one 4-wide vector per quaternion): a chain
 // of shuffles, 5-10 % of a step in the profiles (benchmarks/README.md).
 #include "snowdem/orientation.hpp"
+#include "snowdem/vector_shuffle.hpp"
 
 #include <cmath>
 #include <cstring>
@@ -27,13 +28,12 @@ typedef long long Idx4 __attribute__((vector_size(32)));
 
 // rows r[0..3] <-> columns (an involution: the same call transposes back)
 __attribute__((always_inline)) inline void transpose4(V4* r) {
-  const Idx4 lo = {0, 4, 1, 5}, hi = {2, 6, 3, 7}, first = {0, 1, 4, 5}, second = {2, 3, 6, 7};
-  const V4 t0 = __builtin_shuffle(r[0], r[1], lo), t1 = __builtin_shuffle(r[0], r[1], hi);
-  const V4 t2 = __builtin_shuffle(r[2], r[3], lo), t3 = __builtin_shuffle(r[2], r[3], hi);
-  r[0] = __builtin_shuffle(t0, t2, first);
-  r[1] = __builtin_shuffle(t0, t2, second);
-  r[2] = __builtin_shuffle(t1, t3, first);
-  r[3] = __builtin_shuffle(t1, t3, second);
+  const V4 t0 = SNOWDEM_SHUFFLE(Idx4, r[0], r[1], 0, 4, 1, 5), t1 = SNOWDEM_SHUFFLE(Idx4, r[0], r[1], 2, 6, 3, 7);
+  const V4 t2 = SNOWDEM_SHUFFLE(Idx4, r[2], r[3], 0, 4, 1, 5), t3 = SNOWDEM_SHUFFLE(Idx4, r[2], r[3], 2, 6, 3, 7);
+  r[0] = SNOWDEM_SHUFFLE(Idx4, t0, t2, 0, 1, 4, 5);
+  r[1] = SNOWDEM_SHUFFLE(Idx4, t0, t2, 2, 3, 6, 7);
+  r[2] = SNOWDEM_SHUFFLE(Idx4, t1, t3, 0, 1, 4, 5);
+  r[3] = SNOWDEM_SHUFFLE(Idx4, t1, t3, 2, 3, 6, 7);
 }
 
 // four consecutive grains: quat 16 doubles, angvel 12 doubles
