@@ -12,7 +12,6 @@ load average, and whether the final states (positions, velocities, bond strains)
 are bit-identical or how far apart they are. Measures only; asserts nothing.
 """
 import argparse
-import hashlib
 import json
 import os
 import statistics

@@ -2,7 +2,8 @@
 (issue 8).
 
     python benchmarks/peers/interleaved.py [--sizes 5000 20000] [--scene bonded] [--slices 20]
-        [--slice-seconds 1.0] [--cpu 0] [--out results/interleaved.json] [--md results/interleaved.md]
+        [--slice-seconds 1.0] [--physics all|bond] [--cpu 0] [--out results/interleaved.json]
+        [--md results/interleaved.md]
 
 On this project's shared 2-vCPU host the speed of one and the same binary moves by up to 1.8x
 within minutes, so two codes timed one after the other (run.py) can land in different phases of
@@ -54,7 +55,7 @@ import snowdem_run
 cfg = json.loads(sys.argv[1])
 with open(cfg["scene_file"]) as f:
     sc = json.load(f)
-system = snowdem_run.build(sc, cfg["bonded"], 1)
+system = snowdem_run.build(sc, cfg["bonded"], 1, physics=cfg["physics"])
 system.run(cfg["warmup"])
 times = []
 for i in range(cfg["slices"]):
@@ -116,7 +117,7 @@ def measure(sc, bonded, args, workdir):
     with open(scene_file, "w") as f:
         json.dump(sc, f)
     cfg = {"scene_file": scene_file, "bonded": bonded, "warmup": args.warmup, "steps": steps,
-           "slices": args.slices, "turn": turn, "dir": turn_dir, "out": os.path.join(turn_dir, "snowdem.json")}
+           "physics": args.physics, "slices": args.slices, "turn": turn, "dir": turn_dir, "out": os.path.join(turn_dir, "snowdem.json")}
     inp = lammps_input(sc, bonded, workdir, args.warmup, steps, args.slices, turn, turn_dir)
     lammps_log = os.path.join(turn_dir, "lammps.log")
     with open(os.path.join(turn_dir, "snowdem.log"), "w") as slog, open(lammps_log, "w") as llog:
@@ -165,7 +166,10 @@ def markdown(results, meta):
          + (f"both processes pinned to cpu {meta['cpu_index']}" if meta["cpu_index"] is not None
             else "not pinned (no taskset)")
          + f"; 1-min load average {meta['load_average_at_start']:.1f} "
-         f"at start). Scene of run.py (common.py); snowdem with the full ice bond and creep every step, "
+         f"at start). Scene of run.py (common.py); snowdem with "
+         + ("the full ice bond (every bond law of the package)" if meta.get("physics", "all") == "all" else
+            "the bond of issue 8 (normal, shear, torsion, bending, fracture; no neck growth or pressure melting)")
+         + " and creep every step, "
          "LAMMPS with harmonic bonds (lammps_scene.py), 1 MPI rank; slices of about "
          f"{meta['slice_seconds']:g} s, alternating, the order swapped every pair.", "",
          "Particle-steps/s: median (quartiles) over the slices; ratio: snowdem / LAMMPS slice pair by slice pair.", "",
@@ -189,6 +193,8 @@ def main():
     ap.add_argument("--slice-seconds", type=float, default=1.0)
     ap.add_argument("--rate-guess", type=float, default=4e6, help="particle-steps/s, to size the slices")
     ap.add_argument("--warmup", type=int, default=200)
+    ap.add_argument("--physics", choices=["all", "bond"], default="all",
+                    help="snowdem's bond laws (snowdem_run.PHYSICS_SETS): all of them, or the bond issue 8 names")
     ap.add_argument("--cpu", type=int, default=0, help="the core both processes are pinned to")
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--timeout", type=float, default=600)
@@ -202,7 +208,7 @@ def main():
     meta = {"benchmark": "interleaved", "time": datetime.datetime.now().isoformat(timespec="seconds"),
             "cpu": common.cpu_model(), "cpu_index": args.cpu if shutil.which("taskset") else None,
             "load_average_at_start": os.getloadavg()[0],
-            "slice_seconds": args.slice_seconds, "warmup": args.warmup, "seed": args.seed}
+            "slice_seconds": args.slice_seconds, "warmup": args.warmup, "seed": args.seed, "physics": args.physics}
     results = []
     for n in args.sizes:
         sc = common.make_packing(n, args.seed, args.workdir)

@@ -1,7 +1,7 @@
 """Side-by-side speed of snowdem, LAMMPS, LIGGGHTS and YADE on the same scene.
 
     python benchmarks/peers/run.py [--sizes 5000 20000] [--threads 1 2] [--repeats 3]
-                                   [--codes snowdem lammps liggghts yade [snowdem-ice] [snowdem-creep8] [snowdem-auto]]
+                                   [--codes snowdem lammps liggghts yade [snowdem-ice] [snowdem-creep8] [snowdem-auto] [snowdem-bond]]
                                    [--scenes unbonded bonded] [--no-install] [--quick]
 
 Installs the peers from Debian if missing (apt-get install lammps liggghts yade; root needed),
@@ -34,11 +34,15 @@ import lammps_scene  # noqa: E402
 
 RESULTS = os.path.join(os.path.dirname(HERE), "results")
 # snowdem-creep8 / snowdem-auto: the bonded scene with multi-rate creep, creep_interval 8 or the
-# interval the run chooses within the accuracy limit ('auto'; docs/numerics.md)
-ALL_CODES = ["snowdem", "snowdem-ice", "snowdem-creep8", "snowdem-auto", "lammps", "liggghts", "yade"]
+# interval the run chooses within the accuracy limit ('auto'; docs/numerics.md).
+# snowdem-bond: the bond issue 8 names (normal, shear, torsion, bending, creep in every step, and
+# fracture) without the package's two further bond laws, neck growth and pressure melting
+# (snowdem_run.PHYSICS_SETS).
+ALL_CODES = ["snowdem", "snowdem-ice", "snowdem-creep8", "snowdem-auto", "snowdem-bond", "lammps", "liggghts", "yade"]
 CREEP_INTERVAL = {"snowdem-creep8": 8, "snowdem-auto": "auto"}
-# the multi-rate variants, each with its own ratio column against the peers (named by the suffix)
-MULTI_RATE = {code: code.removeprefix("snowdem-") for code in CREEP_INTERVAL}
+PHYSICS = {"snowdem-bond": "bond"}
+# the variants of the bonded scene, each with its own ratio column against the peers (named by the suffix)
+VARIANTS = {code: code.removeprefix("snowdem-") for code in [*CREEP_INTERVAL, *PHYSICS]}
 DEFAULT_CODES = ["snowdem", "lammps", "liggghts", "yade"]
 PEERS = {"lammps": "lmp", "liggghts": "liggghts", "yade": "yade"}
 
@@ -72,7 +76,8 @@ def versions(avail, cwd):
     import snowdem as sd
 
     v = {"snowdem": {"version": sd.__version__, "build": sd.build_info}}
-    v["snowdem-ice"] = v["snowdem-creep8"] = v["snowdem-auto"] = v["snowdem"]
+    for code in ("snowdem-ice", *VARIANTS):
+        v[code] = v["snowdem"]
     if avail.get("lammps"):
         head = subprocess.run(["lmp", "-h"], capture_output=True, text=True, timeout=60, cwd=cwd).stdout
         m = re.search(r"LAMMPS \((.*?)\)", head) or re.search(r"Simulator - (.*)", head)
@@ -174,7 +179,7 @@ def measure(code, sc, bonded, threads, rep, args, workdir):
     if code.startswith("snowdem"):
         cfg = {"scene": sc, "bonded": bonded, "threads": threads, "warmup": args.warmup,
                "steps": args.steps, "contact_law": "ice" if code == "snowdem-ice" else "hertz",
-               "creep_interval": CREEP_INTERVAL.get(code, 1),
+               "creep_interval": CREEP_INTERVAL.get(code, 1), "physics": PHYSICS.get(code, "all"),
                "out": os.path.join(workdir, tag + ".json"), "final": os.path.join(workdir, tag + ".npy")}
         cpath = os.path.join(workdir, tag + ".cfg.json")
         with open(cpath, "w") as f:
@@ -284,12 +289,12 @@ def summarize(rows, reference="snowdem"):
             vals = [r[k] for r in ok if r.get(k) is not None]
             if vals:
                 s[k] = float(np.median(vals))
-        # ratios snowdem / this code, repeat by repeat; the same with multi-rate creep, where it ran
+        # ratios snowdem / this code, repeat by repeat; the same for each variant, where it ran
         ratios = _per_repeat_ratios(rows, ok, (bonded, n, th), reference)
         if ratios and code != reference:
             s["ratio_snowdem_over_code_median"] = float(np.median(ratios))
             s["ratio_min"], s["ratio_max"] = float(min(ratios)), float(max(ratios))
-        for variant, short in MULTI_RATE.items():
+        for variant, short in VARIANTS.items():
             rv = _per_repeat_ratios(rows, ok, (bonded, n, th), variant)
             if rv and not code.startswith("snowdem"):
                 s[f"ratio_{short}_over_code_median"] = float(np.median(rv))
@@ -317,7 +322,7 @@ def _fmt(x, f="{:.2e}"):
 
 
 def markdown(summary, meta, skipped):
-    variants = [(v, short) for v, short in MULTI_RATE.items()
+    variants = [(v, short) for v, short in VARIANTS.items()
                 if any(f"ratio_{short}_over_code_median" in s for s in summary)]
     L = ["# Peer comparison: snowdem, LAMMPS, LIGGGHTS, YADE on the same scene", "",
          f"Written by `python benchmarks/peers/run.py` on {meta['time']} ({meta['cpus']} cpus, "
@@ -375,7 +380,8 @@ def main():
     ap.add_argument("--codes", nargs="+", default=DEFAULT_CODES, choices=ALL_CODES,
                     help="optional: snowdem-ice (snowdem with its ice contact law), snowdem-auto (bonded scene "
                          "with the creep interval the run chooses, creep_interval='auto'), snowdem-creep8 (bonded "
-                         "scene with multi-rate creep, creep_interval 8)")
+                         "scene with multi-rate creep, creep_interval 8), snowdem-bond (bonded scene, the bond "
+                         "issue 8 names: creep every step, no neck growth, no pressure melting)")
     ap.add_argument("--scenes", nargs="+", default=["unbonded", "bonded"], choices=["unbonded", "bonded"])
     ap.add_argument("--steps", type=int, default=1000, help="timed steps (snowdem, LAMMPS, LIGGGHTS)")
     ap.add_argument("--yade-steps", type=int, default=200, help="timed steps for YADE (about 10x slower)")
@@ -476,7 +482,7 @@ def main():
                     for code in codes:
                         if bonded and code == "liggghts" and not ver.get("liggghts", {}).get("bond_styles"):
                             continue
-                        if not bonded and code in CREEP_INTERVAL:  # no bonds, no creep: the same run as snowdem
+                        if not bonded and code in VARIANTS:  # no bonds: the same run as snowdem
                             continue
                         r = measure(code, scenes_[n], bonded, th, rep, args, args.workdir)
                         rows.append(r)

@@ -4,7 +4,8 @@ peers'). Called by run.py:
     python snowdem_run.py CONFIG.json
 
 CONFIG: scene (scene_<n>.json dict), bonded, threads, warmup, steps, contact_law, creep_interval
-(optional, default 1), out (JSON), final (npy of final positions).
+(optional, default 1), physics (optional, a key of PHYSICS_SETS, default "all"), out (JSON), final
+(npy of final positions).
 """
 import json
 import sys
@@ -16,9 +17,17 @@ import common
 import snowdem as sd
 
 
-def build(sc, bonded, threads, contact_law="hertz", creep_interval=1, **system_options):
+# The bond laws a run switches on. "all": the package's defaults (creep, neck growth by pressure
+# sintering, pressure melting, rotation with torsion and bending, fracture). "bond": the bond that
+# issue 8's bonded scene names -- normal, shear, torsion, bending, creep, and fracture -- without
+# the two laws it does not name (neither has a counterpart in LAMMPS' harmonic bonds).
+PHYSICS_SETS = {"all": {}, "bond": {"sintering_growth": False, "pressure_melting": False}}
+
+
+def build(sc, bonded, threads, contact_law="hertz", creep_interval=1, physics="all", **system_options):
     """The peer scene as a snowdem System (Hertz law by default, or the ice law; creep_interval > 1
-    or 'auto': multi-rate creep, docs/numerics.md; system_options: more System options)."""
+    or 'auto': multi-rate creep, docs/numerics.md; physics: a key of PHYSICS_SETS; system_options:
+    more System options)."""
     pos, radii, bonds, r0 = common.load_packing(sc)
     if bonded:
         sample = sd.Sample(pos, radii, bonds=bonds, bond_radii=np.full(len(bonds), common.BOND_RADIUS))
@@ -35,7 +44,8 @@ def build(sc, bonded, threads, contact_law="hertz", creep_interval=1, **system_o
     if creep_interval != 1:
         opts["creep_interval"] = creep_interval
     system = sd.System(sample, contact_law=contact_law, temperature_c=-10, gravity=(0, 0, -common.GRAVITY),
-                       dt=common.DT, threads=threads, physics={"creep": bonded, "fracture": bonded}, **opts,
+                       dt=common.DT, threads=threads,
+                       physics={"creep": bonded, "fracture": bonded, **PHYSICS_SETS[physics]}, **opts,
                        **system_options)
     wall = dict(friction=common.FRICTION, youngs_modulus=common.YOUNG, poisson_ratio=common.POISSON,
                 restitution=common.RESTITUTION)
@@ -62,7 +72,7 @@ def main(cfg_path):
     bonded = cfg["bonded"]
     law = cfg.get("contact_law", "hertz")
     t_setup = time.perf_counter()
-    system = build(sc, bonded, cfg["threads"], law, cfg.get("creep_interval", 1))
+    system = build(sc, bonded, cfg["threads"], law, cfg.get("creep_interval", 1), cfg.get("physics", "all"))
     system.run(cfg["warmup"])
     setup_s = time.perf_counter() - t_setup
     t0 = time.perf_counter()
@@ -70,7 +80,7 @@ def main(cfg_path):
     loop = time.perf_counter() - t0
     e = system.energy()
     res = {"loop_seconds": loop, "steps": cfg["steps"], "setup_seconds": setup_s,
-           "creep_interval": cfg.get("creep_interval", 1),
+           "creep_interval": cfg.get("creep_interval", 1), "physics": cfg.get("physics", "all"),
            "final_creep_interval": int(system.creep_interval),  # the run's own choice with 'auto'
            "max_creep_split": float(system.max_creep_split),
            "dt": system.dt, "critical_timestep": system.critical_timestep(),
