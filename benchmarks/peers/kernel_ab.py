@@ -1,7 +1,7 @@
 """In-process A/B timing of bond kernels on the bonded peer scene (issue 8).
 
     python benchmarks/peers/kernel_ab.py [--kernels avx512 avx2 sse2 scalar] [--sizes 5000 20000]
-        [--rounds 30] [--chunk 150] [--creep-interval 1] [--out results/kernel_ab.json]
+        [--rounds 30] [--chunk 150] [--creep-interval 1] [--physics all|bond] [--out results/kernel_ab.json]
 
 One System per kernel (SNOWDEM_BOND_KERNEL is read when a System is built), all in one process
 and one thread, from the same packing; then `rounds` rounds of `chunk` steps, each round running
@@ -34,12 +34,12 @@ import in_process  # noqa: E402
 import snowdem_run  # noqa: E402
 
 
-def measure(n, kernels, rounds, chunk, creep_interval, workdir):
+def measure(n, kernels, rounds, chunk, creep_interval, physics, workdir):
     scene = common.make_packing(n, 1, workdir)
     systems = []
     for k in kernels:
         os.environ["SNOWDEM_BOND_KERNEL"] = k
-        s = snowdem_run.build(scene, True, 1, creep_interval=creep_interval)
+        s = snowdem_run.build(scene, True, 1, creep_interval=creep_interval, physics=physics)
         s.run(200)  # warm-up, as in run.py
         systems.append(s)
     os.environ.pop("SNOWDEM_BOND_KERNEL", None)
@@ -64,6 +64,8 @@ def main():
     ap.add_argument("--rounds", type=int, default=30)
     ap.add_argument("--chunk", type=int, default=150)
     ap.add_argument("--creep-interval", type=common.creep_interval_arg, default=1)
+    ap.add_argument("--physics", choices=sorted(snowdem_run.PHYSICS_SETS), default="all",
+                    help="the bond laws switched on (snowdem_run.PHYSICS_SETS)")
     ap.add_argument("--workdir", default=os.path.join(HERE, "work"))
     ap.add_argument("--out", default=os.path.join(HERE, "..", "results", "kernel_ab.json"))
     args = ap.parse_args()
@@ -74,14 +76,15 @@ def main():
     os.makedirs(args.workdir, exist_ok=True)
     rows = []
     for n in args.sizes:
-        for row in measure(n, args.kernels, args.rounds, args.chunk, args.creep_interval, args.workdir):
+        for row in measure(n, args.kernels, args.rounds, args.chunk, args.creep_interval, args.physics,
+                           args.workdir):
             rows.append(row)
             print(f"n={n:6d} {row['kernel']:>8s} (ran {row['ran']:>8s}) {row['particle_steps_per_s']:.3e} "
                   f"particle-steps/s, x{row['speed_vs_first_median']:.3f} of {args.kernels[0]} "
                   f"(quartiles {row['speed_vs_first_q25']:.3f}-{row['speed_vs_first_q75']:.3f}), "
                   f"bit-identical {row['bit_identical_to_first']}", flush=True)
     in_process.write_results(args.out, rows, rounds=args.rounds, chunk=args.chunk, creep_interval=args.creep_interval,
-                             threads=1)
+                             physics=args.physics, threads=1)
 
 
 if __name__ == "__main__":

@@ -360,21 +360,24 @@ void System::bond_forces_() {
         const double L0 = b.length;
         const double inv_L0 = b.inv_length;
         const double li = dist * b.lever_i, lj = dist - li;
-        const Vec3 vrel = (st_.vel[j] - st_.angvel[j].cross(lj * n)) - (st_.vel[i] + st_.angvel[i].cross(li * n));
+        // (v_j - w_j x l_j n) - (v_i + w_i x l_i n), with fewer multiplies (the vector kernels'
+        // order of operations, so that they stay bit-identical to this one)
+        const Vec3 vrel = (st_.vel[j] - st_.vel[i]) - (lj * st_.angvel[j] + li * st_.angvel[i]).cross(n);
         const Vec3 vt = vrel - vrel.dot(n) * n;
         // objective update: carry tangential strains into the current bond plane (the bending
         // strain only with rotation: without it, it is not part of the model and is left alone)
         Vec3 gb_old = Vec3::Zero();
         rotate_strains_into_plane(b.gam_s, p.rotation ? b.gam_b : gb_old, n);
         const Vec3 gs_old = b.gam_s;
-        b.gam_s += vt * (dt * inv_L0);
+        const double dt_L = dt * inv_L0;
+        b.gam_s += vt * dt_L;
         double rb = b.radius;
         const double gt_old = b.gam_t;
         if (p.rotation) {
           gb_old = b.gam_b;
           const Vec3 wrel = st_.angvel[j] - st_.angvel[i];
           const double wn = wrel.dot(n);
-          const double peripheral = dt * rb * inv_L0;  // rotation -> peripheral strain
+          const double peripheral = dt_L * rb;  // rotation -> peripheral strain
           b.gam_t += wn * peripheral;
           b.gam_b += (wrel - wn * n) * peripheral;
         }
@@ -396,14 +399,16 @@ void System::bond_forces_() {
           const double dvp = e_tr * q;  // the creep increment, to every digit (relax_cubic)
           b.vp_n += dvp;
           b.eps_n = e_total - b.vp_n;  // as the next step forms it: no jump where creep pauses
-          double w = 0.5 * E * released * A * L0;
-          w += 0.5 * G * relax_vector(p, cubic, G, Cs, ks, dtp_creep, b.gam_s, gs_old, acc.x_max) * A * L0;
+          // the work 0.5 M released x section x L0 of each mode, the sections A, A, J / r^2 =
+          // A / 2 and I / r^2 = A / 4 and the length factored out
+          double w_AL = (0.5 * E) * released;
+          w_AL += (0.5 * G) * relax_vector(p, cubic, G, Cs, ks, dtp_creep, b.gam_s, gs_old, acc.x_max);
           if (p.rotation) {
             b.gam_t *= relax_strain(p, cubic, G, Cs, ks, dtp_creep, b.gam_t, gt_old, q, released, acc.x_max);
-            w += 0.5 * G * released * bond_polar_over_r2(rb) * L0;
-            w += 0.5 * E * relax_vector(p, cubic, E, Cu, ku, dtp_creep, b.gam_b, gb_old, acc.x_max) *
-                 bond_inertia_over_r2(rb) * L0;
+            w_AL += (0.25 * G) * released;
+            w_AL += (0.125 * E) * relax_vector(p, cubic, E, Cu, ku, dtp_creep, b.gam_b, gb_old, acc.x_max);
           }
+          const double w = w_AL * (A * L0);
           creep_sums[(k >= t0) + (k >= t1)][k % simd::kCreepLanes] += w;
           if (p.growth && dvp < 0.0) {
             const double R = b.cap_radius;
@@ -438,9 +443,11 @@ void System::bond_forces_() {
         const Vec3 ts = G * b.gam_s;
         const double tt = G * b.gam_t;
         const Vec3 sb = E * b.gam_b;
-        Vec3 F = sn * A * n + ts * A;  // on grain i
+        Vec3 F = (sn * n + ts) * A;  // on grain i
+        // the moments tt J / r n + sb I / r, J / r = A r / 2 and I / r = A r / 4, the moduli
+        // folded into the section factors (as the vector kernels do)
         Vec3 M = Vec3::Zero();
-        if (p.rotation) M = (tt * bond_polar_over_r(rb)) * n + sb * bond_inertia_over_r(rb);
+        if (p.rotation) M = (b.gam_t * ((0.5 * G) * (A * rb))) * n + b.gam_b * ((0.25 * E) * (A * rb));
         // bond dashpots (internal friction of the ice neck): c = 2 zeta sqrt(m* k) per mode,
         // on the relative velocities; the work they absorb is booked as damping
         if (p.damping_ratio > 0.0 && dt > 0.0) {

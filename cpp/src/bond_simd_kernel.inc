@@ -239,9 +239,8 @@ inline void fill_fields(const double* base, const long long* kd, bool whole, Cop
 // any lane set: the sign bits in one instruction (a loop over the lanes tested them one by one)
 inline bool any(Mask m) { return SNOWDEM_SIMD_ANY(m) != 0; }
 
-// The section constants of bond.hpp from the area: bond_inertia_over_r2(r) = 0.25 pi r r is
-// 0.25 * area(r) to the last bit, and bond_inertia_over_r(r) = 0.25 * (area(r) * r) (a factor
-// 0.5 or 0.25 only shifts the exponent, so it commutes with every rounding); J likewise with 0.5.
+// bond_area of bond.hpp; the other section factors are formed from it as the scalar kernel forms
+// them (J / r_b^2 = A / 2, I / r_b^2 = A / 4, J / r_b = A r_b / 2, I / r_b = A r_b / 4).
 inline V area(V r) { return kPi * r * r; }
 
 // relax_cubic of bond.hpp (k = 2 M^3 C dt, s2 = e_tr^2): the series where it is exact, the
@@ -493,12 +492,15 @@ SNOWDEM_BLOCK_INLINE void block_rest(const BondKernelArgs& a, const H& hd, std::
   // ---- kinematics (the rest of them)
   const V3 n = hd.n;
   const V li = hd.li, lj = hd.lj;
-  const V3 vrel = sub(sub(vj, cross(wj, mul(lj, n))), add(vi, cross(wi, mul(li, n))));
+  // (v_j - w_j x l_j n) - (v_i + w_i x l_i n) as (v_j - v_i) - (l_j w_j + l_i w_i) x n: 12
+  // multiplies in place of 18 (the scalar kernel likewise)
+  const V3 vrel = sub(sub(vj, vi), cross(add(mul(lj, wj), mul(li, wi)), n));
   const V3 vt = sub(vrel, mul(dot(vrel, n), n));
-  gam_s = add(gam_s, mul(vt, dt * inv_L0));
+  const V dt_L = dt * inv_L0;
+  gam_s = add(gam_s, mul(vt, dt_L));
   const V3 wrel = sub(wj, wi);
   const V wn = dot(wrel, n);
-  const V peripheral = dt * rb * inv_L0;
+  const V peripheral = dt_L * rb;
   gam_t = gam_t + wn * peripheral;
   gam_b = add(gam_b, mul(sub(wrel, mul(wn, n)), peripheral));
   const V e_total = hd.e_total;
@@ -519,13 +521,17 @@ SNOWDEM_BLOCK_INLINE void block_rest(const BondKernelArgs& a, const H& hd, std::
     const V dvp = e_tr * q;
     vp_n = vp_n + dvp;
     eps_n = e_total - vp_n;
-    w = 0.5 * E * released * A * L0;
+    // the work 0.5 M released x section x L0 of the four modes (sections A, A, J / r^2 = A / 2,
+    // I / r^2 = A / 4), with the section and length factored out: 6 multiplies in place of 14
+    // (the scalar kernel likewise)
+    V w_AL = (0.5 * E) * released;
     gam_s = mul(gam_s, relax_cubic(ks, sqnorm(gam_s), live, q, released, x_block));
-    w = w + 0.5 * G * released * A * L0;
+    w_AL = w_AL + (0.5 * G) * released;
     gam_t = gam_t * relax_cubic(ks, gam_t * gam_t, live, q, released, x_block);
-    w = w + 0.5 * G * released * (0.5 * A) * L0;
+    w_AL = w_AL + (0.25 * G) * released;
     gam_b = mul(gam_b, relax_cubic(ku, sqnorm(gam_b), live, q, released, x_block));
-    w = w + 0.5 * E * released * (0.25 * A) * L0;
+    w_AL = w_AL + (0.125 * E) * released;
+    w = w_AL * (A * L0);
     if (a.growth) {  // neck growth by pressure sintering (eq. 16)
       const V R = cap;
       const V rcap = a.max_radius_ratio * R;
@@ -564,12 +570,11 @@ SNOWDEM_BLOCK_INLINE void block_rest(const BondKernelArgs& a, const H& hd, std::
   const V A2 = area(rb);
   const V sn = E * eps_n;
   const V3 ts = mul(G, gam_s);
-  const V tt = G * gam_t;
-  const V3 sb = mul(E, gam_b);
-  const V snA = sn * A2;
-  const V3 F = add(mul(snA, n), mul(ts, A2));
+  // F = A (sn n + ts); the moments (G gam_t) J / r n + (E gam_b) I / r with J / r = A r / 2,
+  // I / r = A r / 4, the moduli folded into the section factors (the scalar kernel likewise)
+  const V3 F = mul(add(mul(sn, n), ts), A2);
   const V A2r = A2 * rb;
-  const V3 Mo = add(mul(tt * (0.5 * A2r), n), mul(sb, 0.25 * A2r));
+  const V3 Mo = add(mul(gam_t * ((0.5 * G) * A2r), n), mul(gam_b, (0.25 * E) * A2r));
   const V3 nxF = cross(n, F);
   const V3 Ti = add(mul(li, nxF), Mo), Tj = sub(mul(lj, nxF), Mo);
 
@@ -578,6 +583,8 @@ SNOWDEM_BLOCK_INLINE void block_rest(const BondKernelArgs& a, const H& hd, std::
   if (a.fracture) {
     V smax = sn, smin = sn, tau2 = sqnorm(ts);
     if (!a.nominal_fracture) {
+      const V3 sb = mul(E, gam_b);
+      const V tt = G * gam_t;
       const V sbn = vsqrt(sqnorm(sb)), tau = vsqrt(tau2) + vabs(tt);
       smax = sn + sbn;
       smin = sn - sbn;

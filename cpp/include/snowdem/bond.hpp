@@ -109,12 +109,9 @@ struct BondLawParams {
 inline double bond_area(double r) { return kPi * r * r; }
 inline double bond_inertia(double r) { return 0.25 * kPi * r * r * r * r; }  // I
 inline double bond_polar(double r) { return 0.5 * kPi * r * r * r * r; }     // J
-// The same over r_b and r_b^2, as the moments (J / r_b, I / r_b) and the peripheral strain
-// energies (J / r_b^2, I / r_b^2) use them: written out, so the kernels need no division.
-inline double bond_inertia_over_r(double r) { return 0.25 * kPi * r * r * r; }
-inline double bond_polar_over_r(double r) { return 0.5 * kPi * r * r * r; }
-inline double bond_inertia_over_r2(double r) { return 0.25 * kPi * r * r; }
-inline double bond_polar_over_r2(double r) { return 0.5 * kPi * r * r; }
+// (The bond kernels need them over r_b and r_b^2 -- the moments J / r_b = A r_b / 2, I / r_b =
+// A r_b / 4, the peripheral strain energies J / r_b^2 = A / 2, I / r_b^2 = A / 4 -- and form them
+// from the area, with the moduli and the 1/2 of the energies folded in: bond_forces.cpp.)
 
 // Relax a stress over a physical time dt_phys at a constant elastic modulus M under the creep
 // law rate = coef * f(sigma). Given the trial stress (elastic predictor) and the stress at the
