@@ -12,7 +12,9 @@ the run. At 4e-2 1/s twelve samples pin the mean to about 0.3 % (default run). A
 do not: with sd 6 % their mean has a standard error of 1.8 %, and the three blocks of twelve of
 36 samples gave -3.3, +1.3 and -3.4 % (2026-12-14) -- so that case runs 36 samples (standard
 error 1.0 %; mean -1.8 % then) and is marked slow (`python -m pytest -m slow`). Two of the 36
-peak at 0.31-0.32 % strain there, so that rate runs to 0.5 %.
+peaked at 0.31-0.32 % strain there; since the bond kernels' arithmetic of session 25 (commit
+a6f1d91, a change of rounding) sample 36's real-time run peaks at 0.73 % (its time-scaled one at
+0.29 %, another tooth), so that rate runs to 0.8 %.
 """
 import numpy as np
 import pytest
@@ -20,7 +22,7 @@ import pytest
 import snowdem as sd
 
 SEEDS = {4e-2: range(1, 13), 4e-3: range(1, 37)}
-FINAL_STRAIN = {4e-2: 0.003, 4e-3: 0.005}  # past every sample's peak (the latest at 0.32 %)
+FINAL_STRAIN = {4e-2: 0.003, 4e-3: 0.008}  # past every sample's peak (the latest at 0.73 %)
 
 
 def _paired(tmp_path_factory, rate):
