@@ -192,6 +192,11 @@ void bind_loader(py::module_& m) {
           if (PyErr_CheckSignals() != 0) throw py::error_already_set();
         }
       }, py::arg("strain"), "Advance the system until the axial strain reaches the target")
+      .def("advance_towards", [](Loader& l, double target, long max_steps) {
+        py::gil_scoped_release release;
+        return l.advance_towards(target, max_steps);
+      }, py::arg("strain"), py::arg("max_steps"),
+         "Advance at most max_steps steps towards the target strain; True once it is reached")
       .def("take_peak", [](Loader& l) {
         double e = 0.0;
         const double f = l.take_peak(e);

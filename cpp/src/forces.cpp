@@ -177,7 +177,7 @@ void System::index_wall_slots_() {
 // grain, as second grain, bonds likewise, walls in wall order) with gravity, Cundall damping
 // and -- in a step -- the second half kick: one parallel region, where these were one per wall
 // and three more (a short step is dominated by the regions' start and end).
-System::GatherSums System::walls_and_gather_(bool kick, double h) {
+System::GatherSums System::walls_and_gather_(bool kick, double h, bool drift_next) {
   if (!wall_slots_valid_) index_wall_slots_();
   const std::size_t nw = walls_.size();
   const bool damp = cfg_.local_damping > 0.0;
@@ -186,6 +186,10 @@ System::GatherSums System::walls_and_gather_(bool kick, double h) {
   // sums in its own slot
   grain_chunks_.reset(st_.n, kGrainChunk, nthreads_);
   gather_sums_.assign(grain_chunks_.chunks(), GatherSums());
+  // the next step's first half kick and drift, chunk by chunk right after the chunk's gather
+  // (its grains still in this core's cache), with the time step as the next step will read it
+  if (drift_next) step_partials_.assign(grain_chunks_.chunks(), StepPartial());
+  const double h_next = 0.5 * dt_;
 #pragma omp parallel num_threads(nthreads_)
   {
     const std::size_t t = static_cast<std::size_t>(thread_id());
@@ -200,6 +204,9 @@ System::GatherSums System::walls_and_gather_(bool kick, double h) {
     while (grain_chunks_.next(static_cast<int>(t), c, begin, end)) {
       if (external_loads_) gather_grains_choose_<true>(damp, kick, h, begin, end, gather_sums_[c]);
       else gather_grains_choose_<false>(damp, kick, h, begin, end, gather_sums_[c]);
+      // a chunk with a non-finite grain is left for the next step (check_health_ stops the run
+      // first), so that no position turns non-finite before the step that made the NaN ends
+      if (drift_next && gather_sums_[c].bad == 0) drift_chunk_(h_next, begin, end, step_partials_[c]);
     }
   }
   const double dt = dt_;
@@ -341,7 +348,7 @@ void System::gather_grains_(double h, std::size_t begin, std::size_t end, Gather
   sums = s;
 }
 
-System::GatherSums System::compute_forces_(bool kick, double h) {
+System::GatherSums System::compute_forces_(bool kick, double h, bool drift_next) {
   if (pair_law_.kind == ContactLawKind::Hertz) {
     pair_forces_<ContactLawKind::Hertz>();
     bond_forces_<ContactLawKind::Hertz>();
@@ -350,7 +357,7 @@ System::GatherSums System::compute_forces_(bool kick, double h) {
     bond_forces_<ContactLawKind::Ice>();
   }
   if (cfg_.physics.bond_formation && dt_ > 0.0) form_bonds_();
-  return walls_and_gather_(kick, h);
+  return walls_and_gather_(kick, h, kick && drift_next);
 }
 
 // Lasting contacts (flagged by the pair kernel) sinter into bonds. The new bond starts with

@@ -126,8 +126,12 @@ bool Loader::advance_towards(double target, long max_steps) {
                                 ": check the strain rate, the time scale and the time step");
   sys_.note_external_loads();  // nothing writes them during this loop
   for (long k = 0; k < max_steps; ++k) {
-    if (strain() >= target) return true;
-    sys_.step_with_noted_loads();
+    if (strain() >= target) break;
+    // the plate where this step leaves it (the step moves it by the same expression): when the
+    // loop will step again, this step's gather may do the next step's drift too (drift_next)
+    const Wall& top = sys_.wall(top_);
+    const double z_after = (top.point + sys_.dt() * top.velocity).z();
+    sys_.step_with_noted_loads(k + 1 < max_steps && (z_top0_ - z_after) / H0_ < target);
     elapsed_ += sys_.dt();
     if (ramp_strain_ > 0.0 && elapsed_ <= 2.0 * ramp_strain_ * H0_ / (strain_rate_ * H0_ * sys_.time_scale()) + sys_.dt())
       apply_velocity_();
@@ -140,6 +144,9 @@ bool Loader::advance_towards(double target, long max_steps) {
       peak_strain_ = strain();
     }
   }
+  if (sys_.drifted_ahead())  // a guard: the prediction above is exact, so this cannot happen silently
+    throw std::logic_error("Loader: the System was left half a step ahead at strain " + num(strain()) +
+                           " (target " + num(target) + "); please report this");
   return strain() >= target;
 }
 

@@ -763,7 +763,7 @@ void System::rebuild_neighbors() {
 void System::run(long steps) {
   require(steps >= 0, "steps", double(steps), "it must be >= 0");
   note_external_loads();
-  for (long s = 0; s < steps; ++s) step_with_noted_loads();
+  for (long s = 0; s < steps; ++s) step_with_noted_loads(s + 1 < steps);
 }
 
 void System::note_external_loads() {
@@ -772,54 +772,69 @@ void System::note_external_loads() {
     external_loads_ = !(st_.ext_force[i].isZero(0.0) && st_.ext_torque[i].isZero(0.0));
 }
 
-void System::step_with_noted_loads() {
+// The first half kick and drift of the grains [begin, end), the orientations, and the chunk's
+// partial sums (the largest coordinate, the displacement since the last neighbour build, the
+// applied loads' work): in the step's own pass, or ahead in the previous step's gather.
+void System::drift_chunk_(double h, std::size_t begin, std::size_t end, StepPartial& p) {
+  // raw pointers, so that the stores through them do not make the compiler reload every
+  // array's address from the System at each grain
+  Vec3* __restrict pos = st_.pos.data();
+  Vec3* __restrict vel = st_.vel.data();
+  Vec3* __restrict w = st_.angvel.data();
+  const Vec3* __restrict F = st_.force.data();
+  const Vec3* __restrict torque = st_.torque.data();
+  const Vec3* __restrict F_ext = st_.ext_force.data();
+  const Vec3* __restrict T_ext = st_.ext_torque.data();
+  const Vec3* __restrict ref = nl_.ref_pos.data();
+  const double* __restrict inv_m = st_.inv_mass.data();
+  const double* __restrict inv_I = st_.inv_inertia.data();
+  const double dt = dt_;
+  const bool loads = external_loads_;
+  const bool rot = cfg_.physics.rotation;
+  const bool track = nl_.ref_pos.size() == st_.n;
+  p = StepPartial();
+  for (std::size_t i = begin; i < end; ++i) {
+    vel[i] += h * inv_m[i] * F[i];
+    pos[i] += dt * vel[i];
+    const double a = pos[i].cwiseAbs().maxCoeff();
+    if (!(a <= p.max_coordinate)) p.max_coordinate = std::isnan(a) ? std::numeric_limits<double>::infinity() : a;
+    if (track) p.max_displacement2 = std::max(p.max_displacement2, (pos[i] - ref[i]).squaredNorm());
+    if (loads) p.external_work += dt * (F_ext[i].dot(vel[i]) + T_ext[i].dot(w[i]));
+    if (!rot) w[i].setZero();  // without rotation, spins are not part of the model
+    if (rot) w[i] += h * inv_I[i] * torque[i];
+  }
+  if (rot && cfg_.track_orientations)
+    advance_orientations(st_.quat.data() + 4 * begin, st_.angvel[begin].data(), end - begin, h);
+  p.drifted = true;
+}
+
+void System::step_with_noted_loads(bool drift_next) {
   if (!forces_valid_) evaluate_forces_();
   if (!energy_ref_set_) check_energy_();  // reference of the energy balance
   const std::size_t n = st_.n;
   const double h = 0.5 * dt_;
-  const bool rot = cfg_.physics.rotation;
   // first half kick and drift, orientations, and the displacement since the last neighbour
   // build: one pass (one parallel region) over the grains in chunks balanced between the threads
   // as they go (chunks.hpp), each chunk's partial sums in its own slot, combined in chunk order
-  // afterwards (the same for any thread count)
-  const bool track = nl_.ref_pos.size() == n;
-  grain_chunks_.reset(n, kGrainChunk, nthreads_);
-  step_partials_.assign(grain_chunks_.chunks(), StepPartial());
+  // afterwards (the same for any thread count) -- unless the previous step's gather did it
+  // ahead (drift_next), where only a chunk it left out (a non-finite one) is drifted here
+  const bool ahead = drifted_ahead_;
+  drifted_ahead_ = false;
+  if (ahead) {
+    for (std::size_t c = 0; c < step_partials_.size(); ++c)
+      if (!step_partials_[c].drifted)
+        drift_chunk_(h, c * kGrainChunk, std::min(n, (c + 1) * kGrainChunk), step_partials_[c]);
+  } else {
+    grain_chunks_.reset(n, kGrainChunk, nthreads_);
+    step_partials_.assign(grain_chunks_.chunks(), StepPartial());
 #pragma omp parallel num_threads(nthreads_)
-  {
-    const int t = thread_id();
-    // raw pointers, so that the stores through them do not make the compiler reload every
-    // array's address from the System at each grain
-    Vec3* __restrict pos = st_.pos.data();
-    Vec3* __restrict vel = st_.vel.data();
-    Vec3* __restrict w = st_.angvel.data();
-    const Vec3* __restrict F = st_.force.data();
-    const Vec3* __restrict torque = st_.torque.data();
-    const Vec3* __restrict F_ext = st_.ext_force.data();
-    const Vec3* __restrict T_ext = st_.ext_torque.data();
-    const Vec3* __restrict ref = nl_.ref_pos.data();
-    const double* __restrict inv_m = st_.inv_mass.data();
-    const double* __restrict inv_I = st_.inv_inertia.data();
-    const double dt = dt_;
-    const bool loads = external_loads_;
-    std::size_t c, begin, end;
-    while (grain_chunks_.next(t, c, begin, end)) {
-      StepPartial p;
-      for (std::size_t i = begin; i < end; ++i) {
-        vel[i] += h * inv_m[i] * F[i];
-        pos[i] += dt * vel[i];
-        const double a = pos[i].cwiseAbs().maxCoeff();
-        if (!(a <= p.max_coordinate)) p.max_coordinate = std::isnan(a) ? std::numeric_limits<double>::infinity() : a;
-        if (track) p.max_displacement2 = std::max(p.max_displacement2, (pos[i] - ref[i]).squaredNorm());
-        if (loads) p.external_work += dt * (F_ext[i].dot(vel[i]) + T_ext[i].dot(w[i]));
-        if (!rot) w[i].setZero();  // without rotation, spins are not part of the model
-        if (rot) w[i] += h * inv_I[i] * torque[i];
-      }
-      if (rot && cfg_.track_orientations)
-        advance_orientations(st_.quat.data() + 4 * begin, st_.angvel[begin].data(), end - begin, h);
-      step_partials_[c] = p;
+    {
+      const int t = thread_id();
+      std::size_t c, begin, end;
+      while (grain_chunks_.next(t, c, begin, end)) drift_chunk_(h, begin, end, step_partials_[c]);
     }
   }
+  const bool track = nl_.ref_pos.size() == n;
   double ext_work = 0.0, pmax = 0.0, disp2 = track ? 0.0 : std::numeric_limits<double>::infinity();
   for (const StepPartial& p : step_partials_) {
     ext_work += p.external_work;
@@ -844,8 +859,12 @@ void System::step_with_noted_loads() {
   }
   if (needs_rebuild_(std::sqrt(disp2))) rebuild_neighbors();
 
-  // forces, then the second half kick and the health figures, in the gather's pass
-  const GatherSums health = compute_forces_(true, h);
+  // forces, then the second half kick and the health figures, in the gather's pass, and the
+  // next step's drift with them unless the caller stops after this step or the energy check
+  // below needs the velocities of this step's end (it may also change the time step)
+  const bool fuse = drift_next && (step_ + 1) % cfg_.energy_check_interval != 0;
+  const GatherSums health = compute_forces_(true, h, fuse);
+  drifted_ahead_ = fuse;
   ++step_;
   time_ += dt_;
   physical_time_ += dt_ * time_scale_;

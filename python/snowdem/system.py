@@ -308,3 +308,7 @@ class Loader(_core.Loader):
     def advance_to_strain(self, strain):
         """Advance the system until the axial strain reaches the target (Ctrl-C safe)."""
         return super().advance_to_strain(check_number(strain, "strain"))
+
+    def advance_towards(self, strain, max_steps):
+        """Advance at most `max_steps` steps towards the target strain; True once it is reached."""
+        return super().advance_towards(check_number(strain, "strain"), check_int(max_steps, "max_steps", 1))

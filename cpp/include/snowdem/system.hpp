@@ -156,9 +156,16 @@ class System {
   // steps without them skip both arrays (x1.05-1.09 of the bonded step, benchmarks/README.md
   // session 17). A caller that steps in its own loop (Loader) calls note_external_loads() once
   // before the loop and step_with_noted_loads() in it.
+  //
+  // drift_next: the caller will step again before it looks at the state or changes it, so
+  // this step's gather may also do the next step's first half kick and drift, chunk by chunk
+  // while the grains are in cache (the same operations in the same order: bit-identical).
+  // Until that next step the grains' positions and velocities are half a step ahead
+  // (drifted_ahead()); run() and the Loader pass true for every step but their last.
   void run(long steps);
   void note_external_loads();
-  void step_with_noted_loads();
+  void step_with_noted_loads(bool drift_next = false);
+  bool drifted_ahead() const { return drifted_ahead_; }
   double critical_timestep() const { return dt_crit_; }
   const std::string& critical_mode() const { return dt_crit_mode_; }
   double dt() const { return dt_; }
@@ -241,7 +248,10 @@ class System {
   void load_state(const std::string& data);
 
   void rebuild_neighbors();
-  void invalidate_forces() { forces_valid_ = false; }
+  void invalidate_forces() {
+    forces_valid_ = false;
+    drifted_ahead_ = false;  // the state was written from outside: the next step drifts it itself
+  }
   std::size_t neighbor_builds() const { return nl_.builds; }
 
  private:
@@ -262,13 +272,14 @@ class System {
     double damping = 0.0, vmax2 = 0.0;
     int bad = 0;
   };
-  // kick: also the second half kick over h (half a time step), in the gather's pass
-  GatherSums compute_forces_(bool kick = false, double h = 0.0);
+  // kick: also the second half kick over h (half a time step), in the gather's pass;
+  // drift_next: then also the next step's first half kick and drift (drift_chunk_)
+  GatherSums compute_forces_(bool kick = false, double h = 0.0, bool drift_next = false);
   void evaluate_forces_();
   template <ContactLawKind L> void pair_forces_();
   template <ContactLawKind L> void bond_forces_();
   template <ContactLawKind L> void wall_forces_(Wall& w, Dissipation* dis);
-  GatherSums walls_and_gather_(bool kick, double h);
+  GatherSums walls_and_gather_(bool kick, double h, bool drift_next);
   template <bool kDamp, bool kKick, bool kExternal>
   void gather_grains_(double h, std::size_t begin, std::size_t end, GatherSums& sums);
   template <bool kExternal>
@@ -368,11 +379,17 @@ class System {
   long bonds_formed_ = 0;
   long bonds_healed_ = 0;
   long dt_reductions_ = 0;
-  // per-thread results of the first half kick (step), combined in thread order
+  // one chunk's results of the first half kick and drift, combined in chunk order
   struct StepPartial {
     double external_work = 0.0, max_coordinate = 0.0, max_displacement2 = 0.0;
+    bool drifted = false;  // done (by the step, or ahead by the previous step's gather)
   };
   std::vector<StepPartial> step_partials_;  // per chunk of grains (grain_chunks_), combined in chunk order
+  // The first half kick and drift of the grains [begin, end), with the orientations, into p.
+  void drift_chunk_(double h, std::size_t begin, std::size_t end, StepPartial& p);
+  // step_partials_ were filled by the previous step's gather (drift_next): this step's drift is
+  // done for every chunk marked drifted
+  bool drifted_ahead_ = false;
   double energy_ref_ = 0.0, energy_scale_ = 0.0;
   bool energy_ref_set_ = false;
   bool forces_valid_ = false;
