@@ -776,6 +776,22 @@ void System::note_external_loads() {
 // partial sums (the largest coordinate, the displacement since the last neighbour build, the
 // applied loads' work): in the step's own pass, or ahead in the previous step's gather.
 void System::drift_chunk_(double h, std::size_t begin, std::size_t end, StepPartial& p) {
+  const bool track = nl_.ref_pos.size() == st_.n, loads = external_loads_, rot = cfg_.physics.rotation;
+  if (loads) drift_grains_choose_<true>(track, rot, h, begin, end, p);
+  else drift_grains_choose_<false>(track, rot, h, begin, end, p);
+  if (rot && cfg_.track_orientations)
+    advance_orientations(st_.quat.data() + 4 * begin, st_.angvel[begin].data(), end - begin, h);
+  p.drifted = true;
+}
+
+// The loop of drift_chunk_, with the displacement's tracking (kTrack), the rotation (kRot) and
+// the applied loads' work (kLoads) chosen at compile time, and the largest coordinate a plain
+// running max beside a NaN probe (the coordinates' sum: NaN if any is; inf - inf counts too,
+// which costs only a scan that finds nothing). The largest coordinate and displacement only feed
+// decisions (the domain check, the neighbour rebuild) and come out the same for finite grains;
+// the state's arithmetic is as before, operation by operation.
+template <bool kTrack, bool kRot, bool kLoads>
+void System::drift_grains_(double h, std::size_t begin, std::size_t end, StepPartial& p) {
   // raw pointers, so that the stores through them do not make the compiler reload every
   // array's address from the System at each grain
   Vec3* __restrict pos = st_.pos.data();
@@ -783,29 +799,28 @@ void System::drift_chunk_(double h, std::size_t begin, std::size_t end, StepPart
   Vec3* __restrict w = st_.angvel.data();
   const Vec3* __restrict F = st_.force.data();
   const Vec3* __restrict torque = st_.torque.data();
+  const Vec3* __restrict ref = nl_.ref_pos.data();
   const Vec3* __restrict F_ext = st_.ext_force.data();
   const Vec3* __restrict T_ext = st_.ext_torque.data();
-  const Vec3* __restrict ref = nl_.ref_pos.data();
   const double* __restrict inv_m = st_.inv_mass.data();
   const double* __restrict inv_I = st_.inv_inertia.data();
   const double dt = dt_;
-  const bool loads = external_loads_;
-  const bool rot = cfg_.physics.rotation;
-  const bool track = nl_.ref_pos.size() == st_.n;
-  p = StepPartial();
+  double max_coordinate = 0.0, max_displacement2 = 0.0, probe = 0.0, work = 0.0;
   for (std::size_t i = begin; i < end; ++i) {
     vel[i] += h * inv_m[i] * F[i];
     pos[i] += dt * vel[i];
-    const double a = pos[i].cwiseAbs().maxCoeff();
-    if (!(a <= p.max_coordinate)) p.max_coordinate = std::isnan(a) ? std::numeric_limits<double>::infinity() : a;
-    if (track) p.max_displacement2 = std::max(p.max_displacement2, (pos[i] - ref[i]).squaredNorm());
-    if (loads) p.external_work += dt * (F_ext[i].dot(vel[i]) + T_ext[i].dot(w[i]));
-    if (!rot) w[i].setZero();  // without rotation, spins are not part of the model
-    if (rot) w[i] += h * inv_I[i] * torque[i];
+    const Vec3& x = pos[i];
+    max_coordinate = std::max(max_coordinate, std::max(std::fabs(x[0]), std::max(std::fabs(x[1]), std::fabs(x[2]))));
+    probe += x[0] + x[1] + x[2];
+    if (kTrack) max_displacement2 = std::max(max_displacement2, (x - ref[i]).squaredNorm());
+    if (kLoads) work += dt * (F_ext[i].dot(vel[i]) + T_ext[i].dot(w[i]));  // the spin before its kick
+    if (kRot) w[i] += h * inv_I[i] * torque[i];
+    else w[i].setZero();  // without rotation, spins are not part of the model
   }
-  if (rot && cfg_.track_orientations)
-    advance_orientations(st_.quat.data() + 4 * begin, st_.angvel[begin].data(), end - begin, h);
-  p.drifted = true;
+  p = StepPartial();
+  p.max_coordinate = std::isnan(probe) ? std::numeric_limits<double>::infinity() : max_coordinate;
+  p.max_displacement2 = max_displacement2;
+  p.external_work = work;
 }
 
 void System::step_with_noted_loads(bool drift_next) {

@@ -387,6 +387,15 @@ class System {
   std::vector<StepPartial> step_partials_;  // per chunk of grains (grain_chunks_), combined in chunk order
   // The first half kick and drift of the grains [begin, end), with the orientations, into p.
   void drift_chunk_(double h, std::size_t begin, std::size_t end, StepPartial& p);
+  template <bool kTrack, bool kRot, bool kLoads>
+  void drift_grains_(double h, std::size_t begin, std::size_t end, StepPartial& p);
+  template <bool kLoads>
+  void drift_grains_choose_(bool track, bool rot, double h, std::size_t begin, std::size_t end, StepPartial& p) {
+    if (track && rot) drift_grains_<true, true, kLoads>(h, begin, end, p);
+    else if (track) drift_grains_<true, false, kLoads>(h, begin, end, p);
+    else if (rot) drift_grains_<false, true, kLoads>(h, begin, end, p);
+    else drift_grains_<false, false, kLoads>(h, begin, end, p);
+  }
   // step_partials_ were filled by the previous step's gather (drift_next): this step's drift is
   // done for every chunk marked drifted
   bool drifted_ahead_ = false;
