@@ -247,9 +247,13 @@ void System::bond_forces_() {
   // chunk's sums in its own slot, combined in chunk order below, so that they are the same for any
   // thread count; every bond writes only its own slots.
   bond_chunks_.reset(nb, kBondChunk, nthreads_);
-  std::vector<BondAcc> chunk_acc(bond_chunks_.chunks());
-#pragma omp parallel num_threads(nthreads_)
-  {
+  // kept from call to call (a thread steps one System at a time): no allocation per step; the
+  // region's threads reach the caller's through the reference (a thread_local named in the
+  // region would be each thread's own)
+  static thread_local std::vector<BondAcc> kept_acc;
+  kept_acc.assign(bond_chunks_.chunks(), BondAcc());
+  std::vector<BondAcc>& chunk_acc = kept_acc;
+  parallel_region(nthreads_, [&] {
     const int t = thread_id();
     std::size_t c, k_begin, k_end;
     while (bond_chunks_.next(t, c, k_begin, k_end)) {
@@ -498,7 +502,7 @@ void System::bond_forces_() {
         acc.creep += segment_creep[g];
       }
     }
-  }
+  });
   long healed = 0;
   double x_update = 0.0;  // the largest creep step of this update (a maximum)
   for (const BondAcc& a : chunk_acc) {

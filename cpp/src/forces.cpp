@@ -5,6 +5,7 @@
 // then sums its slots in a fixed order. No atomics, and the result is bit-identical for any
 // number of threads.
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <vector>
 
@@ -26,16 +27,16 @@ void System::pair_forces_() {
   const bool form = cfg_.physics.bond_formation && dt > 0.0;
   const double t_form = cfg_.bond_formation_time;
   std::uint8_t* live = pair_live_.data();
-  int forming = 0;  // any contact flagged to sinter (form_bonds_ turns them into bonds after the bonds' step)
+  std::atomic<bool> forming{false};  // any contact flagged to sinter (form_bonds_ turns them into bonds after the bonds' step)
   // The pairs in chunks of kPairChunk, balanced between the threads as they go (chunks.hpp), each
   // chunk's dissipation in its own slot, added in chunk order below: a thread held up by the host
   // no longer keeps its partner waiting for its static half, and the ledger is the same to the
   // bit for any thread count (with the per-thread sums of before it was not).
   pair_chunks_.reset(np, kPairChunk, nthreads_);
   pair_dissipation_.assign(pair_chunks_.chunks(), Dissipation());
-#pragma omp parallel num_threads(nthreads_) reduction(| : forming)
-  {
+  parallel_region(nthreads_, [&] {
     const int t = thread_id();
+    bool flagged = false;
     std::size_t c, k_begin, k_end;
     while (pair_chunks_.next(t, c, k_begin, k_end)) {
       Dissipation dis;  // the chunk's, stored into its slot at the end
@@ -68,7 +69,7 @@ void System::pair_forces_() {
           live[k] = 1;
           if (form && h.age >= t_form) {
             h.flags |= ContactHistory::kFormBond;
-            forming = 1;
+            flagged = true;
           }
         } else if (live[k]) {
           clear_pair_slots_(k);
@@ -76,8 +77,9 @@ void System::pair_forces_() {
       }
       pair_dissipation_[c] = dis;
     }
-  }
-  bonds_forming_ = forming != 0;
+    if (flagged) forming.store(true, std::memory_order_relaxed);
+  });
+  bonds_forming_ = forming.load(std::memory_order_relaxed);
   for (const Dissipation& d : pair_dissipation_) {
     ledger_.friction += d.friction;
     ledger_.plastic += d.plastic;
@@ -190,8 +192,7 @@ System::GatherSums System::walls_and_gather_(bool kick, double h, bool drift_nex
   // (its grains still in this core's cache), with the time step as the next step will read it
   if (drift_next) step_partials_.assign(grain_chunks_.chunks(), StepPartial());
   const double h_next = 0.5 * dt_;
-#pragma omp parallel num_threads(nthreads_)
-  {
+  parallel_region(nthreads_, [&] {
     const std::size_t t = static_cast<std::size_t>(thread_id());
     for (std::size_t k = 0; k < nw; ++k) {
       Wall& w = walls_[k];
@@ -208,7 +209,7 @@ System::GatherSums System::walls_and_gather_(bool kick, double h, bool drift_nex
       // first), so that no position turns non-finite before the step that made the NaN ends
       if (drift_next && gather_sums_[c].bad == 0) drift_chunk_(h_next, begin, end, step_partials_[c]);
     }
-  }
+  });
   const double dt = dt_;
   for (std::size_t k = 0; k < nw; ++k) {
     Wall& w = walls_[k];

@@ -842,12 +842,11 @@ void System::step_with_noted_loads(bool drift_next) {
   } else {
     grain_chunks_.reset(n, kGrainChunk, nthreads_);
     step_partials_.assign(grain_chunks_.chunks(), StepPartial());
-#pragma omp parallel num_threads(nthreads_)
-    {
+    parallel_region(nthreads_, [&] {
       const int t = thread_id();
       std::size_t c, begin, end;
       while (grain_chunks_.next(t, c, begin, end)) drift_chunk_(h, begin, end, step_partials_[c]);
-    }
+    });
   }
   const bool track = nl_.ref_pos.size() == n;
   double ext_work = 0.0, pmax = 0.0, disp2 = track ? 0.0 : std::numeric_limits<double>::infinity();

@@ -33,6 +33,23 @@ inline int max_threads() {
 #endif
 }
 
+// Runs body() as one OpenMP parallel region of `threads` threads, or straight on the calling
+// thread when that is 1: libgomp starts and ends even a team of one, at 0.6 us and a futex
+// syscall a region on the AMD EPYC host (benchmarks/README.md, session 26) -- a tenth of the
+// demo's one-thread step. Orphaned `omp for` and `omp barrier` inside body bind to the team, or
+// without one run on the calling thread alone.
+template <class Body>
+inline void parallel_region(int threads, Body&& body) {
+#ifdef _OPENMP
+  if (threads > 1) {
+#pragma omp parallel num_threads(threads)
+    body();
+    return;
+  }
+#endif
+  body();
+}
+
 // Grains a thread needs before another thread pays: a step of a small sample is a few tens of
 // microseconds, and the threads' joins inside it cost more than the second thread gives. Measured
 // on the 2-vCPU AMD EPYC host (two threads / one thread, the bonded and unbonded peer scenes,
