@@ -88,3 +88,27 @@ def test_advance_towards_refuses_a_step_count_below_one():
     loader = sd.Loader(s, "unconfined", 40.0, [0.0, 0.0, 0.0], 0.01, sd.wall_material(0.2), sd.wall_material(0.2))
     with pytest.raises(ValueError, match="max_steps = 0"):
         loader.advance_towards(0.01, 0)
+
+
+def test_a_grain_too_fast_is_named_where_its_step_left_it():
+    # the speed check runs at a step's end, after the gather has drifted the next step ahead: a
+    # chunk with a grain above max_speed is not drifted (forces.cpp), so the grain the error names
+    # stands where its step left it, as in a run of single steps -- here grain 300 of 600, in the
+    # second chunk of 256, given 1.5 x max_speed after 5 steps
+    n, r = 600, 2.5e-3
+    pos = np.stack([np.arange(n) * 3 * r, np.zeros(n), np.zeros(n)], axis=1)
+    systems = [sd.System(sd.Sample(pos, np.full(n, r)), gravity=(0, 0, -9.81), threads=2, max_speed=10.0)
+               for _ in range(2)]
+    for s in systems:
+        s.run(5)
+        s.velocities[300] = [0.0, 15.0, 0.0]
+    fused, single = systems
+    for s, steps in ((fused, 10), (single, 1)):
+        with pytest.raises(sd.NumericalInstabilityError, match="grain 300 moves at") as err:
+            s.run(steps)
+        assert "step 6 " in str(err.value)
+    chunk = slice(256, 512)  # grain 300's chunk: the step's own state in both
+    for name in ("positions", "velocities"):
+        assert np.array_equal(np.asarray(getattr(fused, name))[chunk], np.asarray(getattr(single, name))[chunk]), name
+    # the other chunks were drifted ahead in the fused run (docs/numerics.md): gravity kicked them
+    assert not np.array_equal(np.asarray(fused.velocities)[:256], np.asarray(single.velocities)[:256])

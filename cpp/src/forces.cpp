@@ -192,6 +192,7 @@ System::GatherSums System::walls_and_gather_(bool kick, double h, bool drift_nex
   // (its grains still in this core's cache), with the time step as the next step will read it
   if (drift_next) step_partials_.assign(grain_chunks_.chunks(), StepPartial());
   const double h_next = 0.5 * dt_;
+  const double max_speed2 = cfg_.max_speed * cfg_.max_speed;
   parallel_region(nthreads_, [&] {
     const std::size_t t = static_cast<std::size_t>(thread_id());
     for (std::size_t k = 0; k < nw; ++k) {
@@ -205,9 +206,11 @@ System::GatherSums System::walls_and_gather_(bool kick, double h, bool drift_nex
     while (grain_chunks_.next(static_cast<int>(t), c, begin, end)) {
       if (external_loads_) gather_grains_choose_<true>(damp, kick, h, begin, end, gather_sums_[c]);
       else gather_grains_choose_<false>(damp, kick, h, begin, end, gather_sums_[c]);
-      // a chunk with a non-finite grain is left for the next step (check_health_ stops the run
-      // first), so that no position turns non-finite before the step that made the NaN ends
-      if (drift_next && gather_sums_[c].bad == 0) drift_chunk_(h_next, begin, end, step_partials_[c]);
+      // a chunk with a non-finite grain or one above max_speed is left for the next step
+      // (check_health_ stops the run first), so that no position turns non-finite before the
+      // step that made the NaN ends and the grain the error names stands where that step left it
+      if (drift_next && gather_sums_[c].bad == 0 && gather_sums_[c].vmax2 <= max_speed2)
+        drift_chunk_(h_next, begin, end, step_partials_[c]);
     }
   });
   const double dt = dt_;
