@@ -2,8 +2,8 @@
 // per-interaction forces onto grains, and global (Cundall) damping.
 //
 // Every pair (and bond) writes its force and the two torques into its own slot; each grain
-// then sums its slots in a fixed order. No atomics, and the result is bit-identical for any
-// number of threads.
+// then sums its slots in a fixed order. No atomics in the sums (one flag only: a contact is ready
+// to sinter), and the result is bit-identical for any number of threads.
 #include <algorithm>
 #include <atomic>
 #include <cmath>
