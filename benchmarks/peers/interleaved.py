@@ -33,6 +33,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
 import common  # noqa: E402
 import lammps_scene  # noqa: E402
+import snowdem_run  # noqa: E402
 
 RESULTS = os.path.join(os.path.dirname(HERE), "results")
 
@@ -193,7 +194,7 @@ def main():
     ap.add_argument("--slice-seconds", type=float, default=1.0)
     ap.add_argument("--rate-guess", type=float, default=4e6, help="particle-steps/s, to size the slices")
     ap.add_argument("--warmup", type=int, default=200)
-    ap.add_argument("--physics", choices=["all", "bond"], default="all",
+    ap.add_argument("--physics", choices=sorted(snowdem_run.PHYSICS_SETS), default="all",
                     help="snowdem's bond laws (snowdem_run.PHYSICS_SETS): all of them, or the bond issue 8 names")
     ap.add_argument("--cpu", type=int, default=0, help="the core both processes are pinned to")
     ap.add_argument("--seed", type=int, default=1)

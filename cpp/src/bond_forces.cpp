@@ -19,13 +19,6 @@ namespace snowdem {
 
 namespace {
 
-struct BondAcc {
-  double creep = 0.0, fracture = 0.0, damping = 0.0;
-  double x_max = 0.0;  // largest creep step (bond_simd.hpp, BondKernelSums)
-  long healed = 0;
-  Dissipation contact;
-};
-
 // Creep coefficient at the bond, with the melting-point depression of a compressed neck:
 // the ice creeps as if it were warmer by (dT_m/dp) p (homologous temperature), kept below
 // the melting point.
@@ -247,17 +240,12 @@ void System::bond_forces_() {
   // chunk's sums in its own slot, combined in chunk order below, so that they are the same for any
   // thread count; every bond writes only its own slots.
   bond_chunks_.reset(nb, kBondChunk, nthreads_);
-  // kept from call to call (a thread steps one System at a time): no allocation per step; the
-  // region's threads reach the caller's through the reference (a thread_local named in the
-  // region would be each thread's own)
-  static thread_local std::vector<BondAcc> kept_acc;
-  kept_acc.assign(bond_chunks_.chunks(), BondAcc());
-  std::vector<BondAcc>& chunk_acc = kept_acc;
+  bond_chunk_acc_.assign(bond_chunks_.chunks(), BondAcc());
   parallel_region(nthreads_, [&] {
     const int t = thread_id();
     std::size_t c, k_begin, k_end;
     while (bond_chunks_.next(t, c, k_begin, k_end)) {
-      BondAcc& acc = chunk_acc[c];
+      BondAcc& acc = bond_chunk_acc_[c];
       // The chunk in three segments, any of them empty: before the broken tail (bond_order.cpp),
       // in it, and after it (bonds formed since the last compaction). The kernel runs the first
       // and the last; the tail is the loop's alone. Each segment's creep work is summed in its own
@@ -505,7 +493,7 @@ void System::bond_forces_() {
   });
   long healed = 0;
   double x_update = 0.0;  // the largest creep step of this update (a maximum)
-  for (const BondAcc& a : chunk_acc) {
+  for (const BondAcc& a : bond_chunk_acc_) {
     x_update = std::max(x_update, a.x_max);
     healed += a.healed;
     ledger_.creep += a.creep;

@@ -837,8 +837,11 @@ void System::step_with_noted_loads(bool drift_next) {
   drifted_ahead_ = false;
   if (ahead) {
     for (std::size_t c = 0; c < step_partials_.size(); ++c)
-      if (!step_partials_[c].drifted)
-        drift_chunk_(h, c * kGrainChunk, std::min(n, (c + 1) * kGrainChunk), step_partials_[c]);
+      if (!step_partials_[c].drifted) {  // the chunks of the gather that drifted the rest
+        std::size_t begin, end;
+        grain_chunks_.range(c, begin, end);
+        drift_chunk_(h, begin, end, step_partials_[c]);
+      }
   } else {
     grain_chunks_.reset(n, kGrainChunk, nthreads_);
     step_partials_.assign(grain_chunks_.chunks(), StepPartial());

@@ -43,9 +43,14 @@ class ChunkQueue {
     bool got = take(t, true, index);
     for (int d = 1; !got && d < threads_; ++d) got = take((t + d) % threads_, false, index);
     if (!got) return false;
+    range(index, begin, end);
+    return true;
+  }
+
+  // The items [begin, end) of chunk `index`.
+  void range(std::size_t index, std::size_t& begin, std::size_t& end) const {
     begin = index * chunk_;
     end = begin + chunk_ < n_ ? begin + chunk_ : n_;
-    return true;
   }
 
  private:

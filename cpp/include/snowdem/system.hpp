@@ -356,6 +356,14 @@ class System {
   static constexpr std::size_t kPairChunk = 1024;
   ChunkQueue bond_chunks_, grain_chunks_, pair_chunks_;
   std::vector<Dissipation> pair_dissipation_;  // per chunk of pairs, combined in chunk order
+  // one chunk of bonds' sums (bond_forces_), per chunk of bonds, combined in chunk order
+  struct BondAcc {
+    double creep = 0.0, fracture = 0.0, damping = 0.0;
+    double x_max = 0.0;  // largest creep step (bond_simd.hpp, BondKernelSums)
+    long healed = 0;
+    Dissipation contact;
+  };
+  std::vector<BondAcc> bond_chunk_acc_;
   // scratch of the vectorised bond kernel: failure mode per bond (or broken before the step)
   std::vector<std::uint8_t> bond_mode_;
   BondKernelFn bond_kernel_fn_ = nullptr;
